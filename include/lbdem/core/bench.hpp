@@ -1,0 +1,13 @@
+// Options shared by `lbdem bench fluid` and `lbdem bench dem`.
+#pragma once
+#include <vector>
+
+namespace lbdem {
+
+struct BenchOptions {
+  bool json = false;              ///< one JSON object per line instead of a table
+  bool quick = false;             ///< small sizes, few steps (smoke test in CI)
+  std::vector<int> threads{1, 2}; ///< thread counts to run
+};
+
+}  // namespace lbdem

@@ -1,0 +1,52 @@
+// A physics module joins the time loop through this interface (design.md: one loop composes
+// modules; a module a deck does not name is never created). Hot loops live inside step();
+// nothing here is called per cell or per particle.
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lbdem/core/diagnostics.hpp"
+
+namespace lbdem::scene {
+
+class Deck;
+class Schema;
+
+using NamedValues = std::vector<std::pair<std::string, double>>;
+
+class Module {
+ public:
+  virtual ~Module() = default;
+  virtual std::string name() const = 0;  ///< "fluid", "particles"
+  /// Allocate fields and set the initial state. The constructor only reads the deck and
+  /// derives numbers (so `lbdem check` costs nothing); initialize() does the work.
+  virtual void initialize() = 0;
+  /// Natural time step of the module, s.
+  virtual double dt() const = 0;
+  /// Use this step instead (sub-cycling: never larger than dt()).
+  virtual void set_dt(double dt_s) = 0;
+  /// Advance by one step.
+  virtual void step() = 0;
+  /// Lattice-node updates per step (for MLUPS); 0 when not a lattice module.
+  virtual double cell_updates_per_step() const { return 0; }
+  /// Write this module's frame files into dir (atomically); return their file names
+  /// (relative to dir) for run.pvd.
+  virtual std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) = 0;
+  /// Scalars for series.csv: same names in the same order at every call.
+  virtual void series(NamedValues& out) const = 0;
+  /// Derived numbers and warnings/refusals for `lbdem check`, the run log and run.json.
+  virtual void report(Report& r) const = 0;
+  /// Watchdog: throw WatchdogError naming step, place and value on NaN/Inf/out of bounds.
+  virtual void check_health(long step) const = 0;
+  /// Final results for run.json "results" (validation errors against analytic answers).
+  virtual void results(NamedValues& /*out*/) const {}
+  /// Memory held by the module, bytes (for the check estimate).
+  virtual double memory_bytes() const { return 0; }
+  /// Short text for the progress line (e.g. "N=1000").
+  virtual std::string progress_note() const { return {}; }
+};
+
+}  // namespace lbdem::scene

@@ -1,0 +1,23 @@
+# One static library per folder; the binary links only the modules that are switched on.
+add_library(lbdem_core STATIC
+  core/bandwidth.cpp
+  scene/deck.cpp
+  scene/geometry.cpp)
+target_link_libraries(lbdem_core PUBLIC lbdem_options tomlplusplus::tomlplusplus)
+
+add_subdirectory(io)
+
+if(LBDEM_WITH_FLUID)
+  add_subdirectory(fluid)
+endif()
+if(LBDEM_WITH_DEM)
+  add_subdirectory(dem)
+endif()
+
+add_library(lbdem_scene STATIC scene/simulation.cpp scene/schema.cpp scene/progress.cpp)
+target_link_libraries(lbdem_scene PUBLIC lbdem_core lbdem_io
+  $<$<BOOL:${LBDEM_WITH_FLUID}>:lbdem_fluid>
+  $<$<BOOL:${LBDEM_WITH_DEM}>:lbdem_dem>)
+
+add_executable(lbdem app/main.cpp)
+target_link_libraries(lbdem PRIVATE lbdem_scene CLI11::CLI11)

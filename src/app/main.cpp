@@ -1,0 +1,121 @@
+// lbdem command line: check | run | bench | keys.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "lbdem/core/error.hpp"
+#include "lbdem/scene/simulation.hpp"
+#if LBDEM_WITH_FLUID
+#include "lbdem/fluid/fluid_module.hpp"
+#endif
+#if LBDEM_WITH_DEM
+#include "lbdem/dem/dem_module.hpp"
+#endif
+
+using namespace lbdem;
+
+namespace {
+
+int do_check(const std::string& deck_path, const std::vector<std::string>& sets) {
+  const scene::Deck deck = scene::Deck::from_file(deck_path, scene::full_schema(), sets);
+  const Report r = scene::check(deck);
+  fmt::print("lbdem check {}\n", deck_path);
+  for (const auto& d : r.derived)
+    fmt::print("  {:<38} {:>14.6g} {:<6}{}\n", d.name, d.value, d.unit,
+               d.note.empty() ? "" : "  (" + d.note + ")");
+  int warnings = 0;
+  for (const auto& d : r.diagnostics) {
+    const bool refuse = d.level == Diagnostic::Level::kRefuse;
+    warnings += d.level == Diagnostic::Level::kWarning;
+    fmt::print(refuse ? stderr : stdout, "{}: {}: {}\n",
+               refuse                                         ? "REFUSED"
+               : d.level == Diagnostic::Level::kWarning ? "warning"
+                                                              : "note",
+               d.key, d.message);
+  }
+  if (r.refused()) {
+    fmt::print(stderr, "lbdem check: refused — this deck would not run\n");
+    return kExitRefused;
+  }
+  fmt::print("lbdem check: ok ({} warning{})\n", warnings, warnings == 1 ? "" : "s");
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lbdem: lattice Boltzmann + DEM for particle-laden microflows"};
+  app.set_version_flag("--version", std::string("lbdem ") + LBDEM_VERSION);
+  app.require_subcommand(1);
+
+  std::string deck_path;
+  std::vector<std::string> sets;
+  auto* check = app.add_subcommand("check", "validate a deck and print derived numbers; no run");
+  check->add_option("deck", deck_path, "TOML deck")->required()->check(CLI::ExistingFile);
+  check->add_option("--set", sets, "override a key: --set fluid.tau=0.8 (repeatable)");
+
+  scene::RunOptions ropt;
+  bool quiet = false;
+  auto* run = app.add_subcommand("run", "run a deck");
+  run->add_option("deck", deck_path, "TOML deck")->required()->check(CLI::ExistingFile);
+  run->add_option("--set", sets, "override a key: --set fluid.tau=0.8 (repeatable)");
+  run->add_option("--threads", ropt.threads, "OpenMP threads (default: OMP_NUM_THREADS/all)")
+      ->check(CLI::Range(1, 4096));
+  run->add_option("--out", ropt.out_dir, "output folder (default: out/<deck name>)");
+  run->add_flag("--quiet", quiet, "no progress line");
+
+  BenchOptions bopt;
+  std::string what;
+  auto* bench = app.add_subcommand("bench", "benchmarks: MLUPS vs bandwidth roofline, particle-steps/s");
+  bench->add_option("what", what, "fluid | dem")->required()->check(CLI::IsMember({"fluid", "dem"}));
+  bench->add_flag("--json", bopt.json, "one JSON object per line");
+  bench->add_flag("--quick", bopt.quick, "small sizes (smoke test)");
+  bench->add_option("--threads", bopt.threads, "thread counts to run (default: 1 2)");
+
+  auto* keys = app.add_subcommand("keys", "print the reference of every deck key (Markdown)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kExitOk : kExitDeck;
+  }
+
+  try {
+    if (*check) return do_check(deck_path, sets);
+    if (*run) {
+      ropt.progress = !quiet;
+      const scene::Deck deck = scene::Deck::from_file(deck_path, scene::full_schema(), sets);
+      return scene::run(deck, ropt);
+    }
+    if (*bench) {
+#if LBDEM_WITH_FLUID
+      if (what == "fluid") return fluid::run_bench(bopt);
+#endif
+#if LBDEM_WITH_DEM
+      if (what == "dem") return dem::run_bench(bopt);
+#endif
+      fmt::print(stderr, "lbdem bench: module '{}' was not built\n", what);
+      return kExitFailure;
+    }
+    if (*keys) {
+      fmt::print("{}", scene::full_schema().markdown());
+      return kExitOk;
+    }
+  } catch (const DeckError& e) {
+    fmt::print(stderr, "lbdem: deck error: {}\n", e.what());
+    return kExitDeck;
+  } catch (const RefusedError& e) {
+    fmt::print(stderr, "lbdem: refused: {}\n", e.what());
+    return kExitRefused;
+  } catch (const WatchdogError& e) {
+    fmt::print(stderr, "lbdem: watchdog: {}\n", e.what());
+    return kExitWatchdog;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "lbdem: error: {}\n", e.what());
+    return kExitFailure;
+  }
+  return kExitFailure;
+}

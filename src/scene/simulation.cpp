@@ -1,0 +1,312 @@
+// The time loop (design.md "Architecture"): the modules a deck names, sub-cycled DEM inside a
+// fluid step, output at intervals, the watchdog, run.json and the progress line.
+#include "lbdem/scene/simulation.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "lbdem/core/error.hpp"
+#include "lbdem/io/atomic_file.hpp"
+#include "lbdem/io/series.hpp"
+#include "lbdem/scene/geometry.hpp"
+#include "lbdem/scene/module.hpp"
+#include "lbdem/scene/progress.hpp"
+#if LBDEM_WITH_FLUID
+#include "lbdem/fluid/fluid_module.hpp"
+#endif
+#if LBDEM_WITH_DEM
+#include "lbdem/dem/dem_module.hpp"
+#endif
+
+namespace lbdem::scene {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// The modules of one scene, in time-loop order: particles (sub-cycled) first, then the fluid.
+struct Scene {
+  Geometry geometry;
+  std::unique_ptr<Module> particles;
+  std::unique_ptr<Module> fluid;
+  double dt = 0;   ///< s, one step of the loop (the fluid step when there is a fluid)
+  long n_sub = 1;  ///< particle sub-steps per loop step
+  long steps = 0;  ///< loop steps to run
+  double frame_every = 0, series_every = 0;  ///< s; 0 = never
+
+  std::vector<Module*> all() const {
+    std::vector<Module*> m;
+    if (particles) m.push_back(particles.get());
+    if (fluid) m.push_back(fluid.get());
+    return m;
+  }
+};
+
+Scene build_scene(const Deck& deck) {
+  Scene s;
+  s.geometry = geometry_from_deck(deck);
+  if (deck.has("fluid")) {
+#if LBDEM_WITH_FLUID
+    s.fluid = fluid::make_module(deck, s.geometry);
+#else
+    deck.fail("fluid", "this lbdem was built without the fluid module (LBDEM_WITH_FLUID=OFF)");
+#endif
+  }
+  if (deck.has("particles")) {
+#if LBDEM_WITH_DEM
+    s.particles = dem::make_module(deck, s.geometry);
+#else
+    deck.fail("particles", "this lbdem was built without the DEM module (LBDEM_WITH_DEM=OFF)");
+#endif
+  }
+  if (!s.fluid && !s.particles)
+    throw DeckError("fluid", deck.source().string(),
+                    "nothing to simulate: the deck has neither a [fluid] nor a [particles] table");
+
+  // Loop step: the fluid step; particles sub-cycle inside it at no more than their own step.
+  if (s.fluid) {
+    s.dt = s.fluid->dt();
+    if (s.particles) {
+      s.n_sub = std::max<long>(1, static_cast<long>(std::ceil(s.dt / s.particles->dt() - 1e-9)));
+      s.particles->set_dt(s.dt / static_cast<double>(s.n_sub));
+    }
+  } else {
+    s.dt = s.particles->dt();
+  }
+  const bool has_end = deck.has_value("simulation.end_time");
+  const bool has_steps = deck.has_value("simulation.steps");
+  if (has_end && has_steps)
+    deck.fail("simulation.steps", "give either simulation.end_time or simulation.steps, not both");
+  if (!has_end && !has_steps)
+    deck.fail("simulation.end_time", "missing: give simulation.end_time (s) or simulation.steps");
+  s.steps = has_steps ? deck.integer("simulation.steps")
+                      : std::max<long>(1, std::lround(deck.real("simulation.end_time") / s.dt));
+  const double end = static_cast<double>(s.steps) * s.dt;
+
+  if (deck.has_value("output.every") && deck.has_value("output.frames"))
+    deck.fail("output.frames", "give either output.every or output.frames, not both");
+  if (deck.has_value("output.frames"))
+    s.frame_every = deck.integer("output.frames") > 0
+                        ? end / static_cast<double>(deck.integer("output.frames"))
+                        : 0;
+  else
+    s.frame_every = deck.has_value("output.every") ? deck.real("output.every") : end / 10;
+  if (!deck.boolean("output.vtk")) s.frame_every = 0;
+  s.series_every = deck.has_value("output.series_every") ? deck.real("output.series_every")
+                                                         : end / 100;
+  return s;
+}
+
+void add_loop_report(const Scene& s, Report& r) {
+  r.add("loop step", s.dt, "s", s.fluid ? "fluid step" : "particle step");
+  if (s.fluid && s.particles) r.add("particle sub-steps per fluid step", double(s.n_sub), "-");
+  r.add("steps", double(s.steps), "-");
+  r.add("simulated time", double(s.steps) * s.dt, "s");
+  double mem = 0;
+  for (Module* m : s.all()) mem += m->memory_bytes();
+  r.add("memory estimate", mem / double(1 << 20), "MiB");
+}
+
+std::string derived_json(const Report& r) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < r.derived.size(); ++i) {
+    const auto& d = r.derived[i];
+    out += fmt::format("{}{}: {{\"value\": {}, \"unit\": {}, \"note\": {}}}", i ? ", " : "",
+                       json_quote(d.name), json_number(d.value), json_quote(d.unit),
+                       json_quote(d.note));
+  }
+  return out + "}";
+}
+
+std::string diagnostics_json(const Report& r) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < r.diagnostics.size(); ++i) {
+    const auto& d = r.diagnostics[i];
+    const char* level = d.level == Diagnostic::Level::kRefuse    ? "refuse"
+                        : d.level == Diagnostic::Level::kWarning ? "warning"
+                                                                 : "info";
+    out += fmt::format("{}{{\"level\": \"{}\", \"key\": {}, \"message\": {}}}", i ? ", " : "",
+                       level, json_quote(d.key), json_quote(d.message));
+  }
+  return out + "]";
+}
+
+std::string values_json(const NamedValues& v) {
+  std::string out = "{";
+  for (std::size_t i = 0; i < v.size(); ++i)
+    out += fmt::format("{}{}: {}", i ? ", " : "", json_quote(v[i].first), json_number(v[i].second));
+  return out + "}";
+}
+
+struct RunState {
+  std::string status = "running";
+  std::string message;
+  long step = 0;
+  double wall_s = 0;
+  double cell_updates = 0;
+  int threads = 1;
+  NamedValues results;
+};
+
+void write_run_json(const std::filesystem::path& dir, const Deck& deck, const Report& report,
+                    const Scene& scene, const RunState& st) {
+  const double mlups = st.wall_s > 0 ? st.cell_updates / st.wall_s / 1e6 : 0;
+  std::string j = "{\n";
+  j += fmt::format("  \"lbdem_version\": {},\n", json_quote(LBDEM_VERSION));
+  j += fmt::format("  \"status\": {},\n", json_quote(st.status));
+  if (!st.message.empty()) j += fmt::format("  \"message\": {},\n", json_quote(st.message));
+  j += fmt::format("  \"deck\": {},\n", json_quote(deck.source().string()));
+  j += fmt::format("  \"resolved\": {},\n", deck.to_json());
+  j += fmt::format("  \"derived\": {},\n", derived_json(report));
+  j += fmt::format("  \"diagnostics\": {},\n", diagnostics_json(report));
+  j += fmt::format("  \"results\": {},\n", values_json(st.results));
+  j += fmt::format(
+      "  \"timings\": {{\"wall_s\": {}, \"steps\": {}, \"planned_steps\": {}, \"dt\": {}, "
+      "\"cell_updates\": {}, \"mlups\": {}, \"threads\": {}}},\n",
+      json_number(st.wall_s), st.step, scene.steps, json_number(scene.dt),
+      json_number(st.cell_updates), json_number(mlups), st.threads);
+  j += fmt::format(
+      "  \"versions\": {{\"lbdem\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": {}}}\n",
+      json_quote(LBDEM_VERSION), json_quote(__VERSION__), _OPENMP, FMT_VERSION);
+  j += "}\n";
+  io::write_atomically(dir / "run.json", j);
+}
+
+void print_report(const Report& r, std::FILE* f) {
+  for (const auto& d : r.derived)
+    fmt::print(f, "  {:<38} {:>14.6g} {:<6}{}\n", d.name, d.value, d.unit,
+               d.note.empty() ? "" : "  (" + d.note + ")");
+  for (const auto& d : r.diagnostics) {
+    const char* tag = d.level == Diagnostic::Level::kRefuse    ? "REFUSED"
+                      : d.level == Diagnostic::Level::kWarning ? "warning"
+                                                               : "note";
+    fmt::print(f, "{}: {}: {}\n", tag, d.key, d.message);
+  }
+}
+
+}  // namespace
+
+Report check(const Deck& deck) {
+  Scene s = build_scene(deck);
+  Report r;
+  for (Module* m : s.all()) m->report(r);
+  add_loop_report(s, r);
+  return r;
+}
+
+int run(const Deck& deck, const RunOptions& opt) {
+  Scene scene = build_scene(deck);
+  Report report;
+  for (Module* m : scene.all()) m->report(report);
+  add_loop_report(scene, report);
+  print_report(report, stdout);
+  if (report.refused()) {
+    fmt::print(stderr, "lbdem: the run did not start (see REFUSED above)\n");
+    return kExitRefused;
+  }
+
+  if (opt.threads > 0) omp_set_num_threads(opt.threads);
+  RunState st;
+  st.threads = omp_get_max_threads();
+  const std::filesystem::path dir =
+      opt.out_dir.empty() ? std::filesystem::path("out") / deck.source().stem() : opt.out_dir;
+  std::filesystem::create_directories(dir);
+  io::write_atomically(dir / "deck.resolved.toml", deck.to_toml());
+  write_run_json(dir, deck, report, scene, st);
+
+  for (Module* m : scene.all()) m->initialize();
+
+  io::PvdSeries pvd(dir / "run.pvd");
+  io::CsvSeries csv(dir / "series.csv");
+  long frame = 0;
+  auto write_frame = [&](double t) {
+    for (std::size_t i = 0; i < scene.all().size(); ++i) {
+      Module* m = scene.all()[i];
+      for (const auto& file : m->write_frame(dir, frame))
+        pvd.add(t, m == scene.fluid.get() ? 0 : 1, file);
+    }
+    pvd.write();
+    ++frame;
+  };
+  auto add_series = [&](long step, double t) {
+    NamedValues row{{"step", double(step)}, {"time", t}};
+    for (Module* m : scene.all()) m->series(row);
+    csv.add(row);
+  };
+
+  double cell_updates_per_step = 0;
+  for (Module* m : scene.all()) cell_updates_per_step += m->cell_updates_per_step();
+
+  const long watchdog_every = deck.integer("simulation.watchdog_every");
+  Progress progress(opt.progress, scene.steps);
+  const auto t0 = Clock::now();
+  double next_frame = scene.frame_every, next_series = scene.series_every;
+  if (scene.frame_every > 0) write_frame(0);
+  add_series(0, 0);
+  csv.write();
+  try {
+    for (long step = 1; step <= scene.steps; ++step) {
+      if (scene.particles)
+        for (long k = 0; k < scene.n_sub; ++k) scene.particles->step();
+      if (scene.fluid) scene.fluid->step();
+      st.step = step;
+      const double t = double(step) * scene.dt;
+      const bool last = step == scene.steps;
+      if (step % watchdog_every == 0 || last)
+        for (Module* m : scene.all()) m->check_health(step);
+      if (scene.series_every > 0 && (t >= next_series * (1 - 1e-12) || last)) {
+        add_series(step, t);
+        next_series += scene.series_every;
+        if (csv.rows() % 20 == 0) csv.write();
+      }
+      if (scene.frame_every > 0 && (t >= next_frame * (1 - 1e-12) || last)) {
+        write_frame(t);
+        csv.write();
+        next_frame += scene.frame_every;
+      }
+      st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      st.cell_updates = cell_updates_per_step * double(step);
+      std::string note;
+      for (Module* m : scene.all()) {
+        const std::string n = m->progress_note();
+        if (!n.empty()) note += (note.empty() ? "" : " ") + n;
+      }
+      progress.update(step, t, st.wall_s, st.cell_updates, note);
+    }
+  } catch (const WatchdogError& e) {
+    progress.finish();
+    st.status = "watchdog";
+    st.message = e.what();
+    st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    fmt::print(stderr, "lbdem: watchdog: {}\n", e.what());
+    try {
+      write_frame(double(st.step) * scene.dt);
+      fmt::print(stderr, "lbdem: last snapshot written to {} (frame {})\n", dir.string(),
+                 frame - 1);
+    } catch (const std::exception& w) {
+      fmt::print(stderr, "lbdem: could not write the last snapshot: {}\n", w.what());
+    }
+    csv.write();
+    write_run_json(dir, deck, report, scene, st);
+    return kExitWatchdog;
+  }
+  progress.finish();
+  csv.write();
+  st.status = "completed";
+  st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  for (Module* m : scene.all()) m->results(st.results);
+  write_run_json(dir, deck, report, scene, st);
+  for (const auto& [k, v] : st.results) fmt::print("result {} = {:.6g}\n", k, v);
+  fmt::print("lbdem: {} steps in {:.3f} s ({:.2f} MLUPS); output in {}\n", st.step, st.wall_s,
+             st.wall_s > 0 ? st.cell_updates / st.wall_s / 1e6 : 0.0, dir.string());
+  return kExitOk;
+}
+
+}  // namespace lbdem::scene

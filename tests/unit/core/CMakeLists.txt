@@ -1,0 +1,1 @@
+lbdem_add_test(test_deck SOURCES test_deck.cpp test_geometry.cpp LIBS lbdem_scene LABEL unit)
