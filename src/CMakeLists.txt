@@ -18,6 +18,9 @@ add_library(lbdem_scene STATIC scene/simulation.cpp scene/schema.cpp scene/progr
 target_link_libraries(lbdem_scene PUBLIC lbdem_core lbdem_io
   $<$<BOOL:${LBDEM_WITH_FLUID}>:lbdem_fluid>
   $<$<BOOL:${LBDEM_WITH_DEM}>:lbdem_dem>)
+target_link_libraries(lbdem_scene PRIVATE VTK::CommonCore)
 
 add_executable(lbdem app/main.cpp)
 target_link_libraries(lbdem PRIVATE lbdem_scene CLI11::CLI11)
+# The binary sits at the top of the build folder: build/<preset>/lbdem.
+set_target_properties(lbdem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -21,3 +21,12 @@ if(LBDEM_WITH_DEM)
   add_subdirectory(unit/dem)
   add_subdirectory(validation/dem)
 endif()
+
+# End-to-end command-line checks (exit codes, messages, output folder, threads).
+find_program(LBDEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(LBDEM_PYTHON AND LBDEM_WITH_FLUID AND LBDEM_WITH_DEM)
+  add_test(NAME test_cli
+           COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.py
+                   $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
+  set_tests_properties(test_cli PROPERTIES LABELS unit TIMEOUT 600)
+endif()

@@ -480,18 +480,20 @@ void Deck::fail(std::string_view key, const std::string& message) const {
 }
 
 std::string Deck::to_toml() const {
-  std::string out;
-  std::string current;
+  // Given values (deck and --set) as keys; defaults as comments, so that reading the file back
+  // gives the same deck and a reader still sees every value that was used.
+  std::string out = "# resolved deck: given values, with defaults shown as comments\n";
   for (const auto& t : schema_->tables()) {
-    bool any = false;
+    std::string body;
     for (const auto& [k, v] : values_) {
       const auto dot = k.rfind('.');
       if (k.substr(0, dot) != t.name) continue;
-      if (!any) out += "\n[" + t.name + "]\n", any = true;
       std::string val = format_value(v);
       if (std::holds_alternative<double>(v)) val = json_number(std::get<double>(v));
-      out += k.substr(dot + 1) + " = " + val + "\n";
+      body += (given(k) ? "" : "# ") + k.substr(dot + 1) + " = " + val +
+              (given(k) ? "\n" : "  (default)\n");
     }
+    if (has(t.name) || !body.empty()) out += "\n[" + t.name + "]\n" + body;
   }
   return out;
 }

@@ -11,6 +11,9 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <toml++/toml.h>
+#include <vtkVersion.h>
+#include <Eigen/Core>
 
 #include "lbdem/core/error.hpp"
 #include "lbdem/io/atomic_file.hpp"
@@ -80,24 +83,30 @@ Scene build_scene(const Deck& deck) {
   } else {
     s.dt = s.particles->dt();
   }
-  const bool has_end = deck.has_value("simulation.end_time");
-  const bool has_steps = deck.has_value("simulation.steps");
-  if (has_end && has_steps)
-    deck.fail("simulation.steps", "give either simulation.end_time or simulation.steps, not both");
+  // Two ways to say one thing: both in the deck is a conflict; a --set of one replaces the other.
+  auto pick = [&](const char* a, const char* b) {
+    bool ha = deck.has_value(a), hb = deck.has_value(b);
+    if (ha && hb) {
+      const bool sa = deck.where(a) == "--set", sb = deck.where(b) == "--set";
+      if (sa == sb) deck.fail(b, fmt::format("give either {} or {}, not both", a, b));
+      (sa ? hb : ha) = false;
+    }
+    return std::pair{ha, hb};
+  };
+  const auto [has_end, has_steps] = pick("simulation.end_time", "simulation.steps");
+  const auto [has_every, has_frames] = pick("output.every", "output.frames");
   if (!has_end && !has_steps)
     deck.fail("simulation.end_time", "missing: give simulation.end_time (s) or simulation.steps");
   s.steps = has_steps ? deck.integer("simulation.steps")
                       : std::max<long>(1, std::lround(deck.real("simulation.end_time") / s.dt));
   const double end = static_cast<double>(s.steps) * s.dt;
 
-  if (deck.has_value("output.every") && deck.has_value("output.frames"))
-    deck.fail("output.frames", "give either output.every or output.frames, not both");
-  if (deck.has_value("output.frames"))
+  if (has_frames)
     s.frame_every = deck.integer("output.frames") > 0
                         ? end / static_cast<double>(deck.integer("output.frames"))
                         : 0;
   else
-    s.frame_every = deck.has_value("output.every") ? deck.real("output.every") : end / 10;
+    s.frame_every = has_every ? deck.real("output.every") : end / 10;
   if (!deck.boolean("output.vtk")) s.frame_every = 0;
   s.series_every = deck.has_value("output.series_every") ? deck.real("output.series_every")
                                                          : end / 100;
@@ -173,8 +182,11 @@ void write_run_json(const std::filesystem::path& dir, const Deck& deck, const Re
       json_number(st.wall_s), st.step, scene.steps, json_number(scene.dt),
       json_number(st.cell_updates), json_number(mlups), st.threads);
   j += fmt::format(
-      "  \"versions\": {{\"lbdem\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": {}}}\n",
-      json_quote(LBDEM_VERSION), json_quote(__VERSION__), _OPENMP, FMT_VERSION);
+      "  \"versions\": {{\"lbdem\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": {}, "
+      "\"vtk\": {}, \"tomlplusplus\": \"{}.{}.{}\", \"eigen\": \"{}.{}.{}\"}}\n",
+      json_quote(LBDEM_VERSION), json_quote(__VERSION__), _OPENMP, FMT_VERSION,
+      json_quote(vtkVersion::GetVTKVersion()), TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH,
+      EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION);
   j += "}\n";
   io::write_atomically(dir / "run.json", j);
 }

@@ -1,0 +1,27 @@
+# tests for unit/io: atomic writes, VTK writers (read back with VTK's own readers), pvd/csv
+lbdem_add_test(test_io
+  SOURCES test_atomic_file.cpp test_vtk_writers.cpp test_series.cpp
+  LIBS lbdem_io VTK::IOXML VTK::CommonCore VTK::CommonDataModel
+  LABEL unit)
+
+# tools/convergence.py against a fake lbdem (errors proportional to h^2 -> observed order 2)
+find_program(LBDEM_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(LBDEM_SYSTEM_PYTHON)
+  add_test(NAME test_convergence_tool
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_convergence_tool.py
+                   ${PROJECT_SOURCE_DIR}/tools/convergence.py
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fake_lbdem.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/convergence_tool)
+  set_tests_properties(test_convergence_tool PROPERTIES LABELS unit TIMEOUT 120)
+endif()
+
+# files written by lbdem_io, read back by python VTK (tools/check_vtk.py); tools/plot_series.py
+add_executable(make_sample_run make_sample_run.cpp)
+target_link_libraries(make_sample_run PRIVATE lbdem_io)
+if(LBDEM_SYSTEM_PYTHON)
+  add_test(NAME test_output_tools
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_output_tools.py
+                   $<TARGET_FILE:make_sample_run> ${PROJECT_SOURCE_DIR}/tools
+                   ${CMAKE_CURRENT_BINARY_DIR}/output_tools)
+  set_tests_properties(test_output_tools PROPERTIES LABELS unit TIMEOUT 120)
+endif()

@@ -1,0 +1,151 @@
+#!/usr/bin/python3
+"""Regenerate docs/validation.md: the validation suite's errors with their run times, and
+error-versus-run-time series through tools/convergence.py.
+
+    /usr/bin/python3 tools/validation_report.py [--lbdem build/release/lbdem] [--skip-ctest]
+        [--skip-series] [--only NAME ...]
+
+It runs `ctest -L validation -V` in build/release, collects every line
+`VALIDATION case=<name> error=<e> wall_s=<t> [k=v ...]` that the tests print, runs the
+convergence series listed in SERIES below, and writes docs/validation.md together with the
+tables and plots under docs/validation/. Nothing in docs/validation.md is typed by hand:
+the narrative lives in this script, the numbers come from the runs.
+"""
+import argparse
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# name, deck, key, values, extra --set overrides, scaling, metric, caption
+SERIES = [
+    dict(name="poiseuille_bgk_tau0.6", deck="inputs/poiseuille_2d.toml",
+         key="geometry.cells_across", values=["8", "16", "32", "64"],
+         sets=["fluid.collision=bgk", "fluid.tau=0.6"], scaling="inverse",
+         caption="2D Poiseuille, body force, BGK τ = 0.6, halfway bounce-back"),
+    dict(name="poiseuille_trt", deck="inputs/poiseuille_2d.toml",
+         key="geometry.cells_across", values=["8", "16", "32"],
+         sets=[], scaling="inverse",
+         caption="2D Poiseuille, TRT Λ = 3/16 (exact to round-off at any resolution)"),
+    dict(name="pipe_interpolated", deck="inputs/pipe_3d.toml",
+         key="geometry.cells_across", values=["8", "16", "32", "64"],
+         sets=["fluid.walls=interpolated"], scaling="inverse",
+         caption="3D Hagen–Poiseuille pipe, body force, TRT, interpolated (Bouzidi) wall; "
+                 "cells_across = 2R"),
+    dict(name="pipe_staircase", deck="inputs/pipe_3d.toml",
+         key="geometry.cells_across", values=["8", "16", "32", "64"],
+         sets=["fluid.walls=bounce_back"], scaling="inverse",
+         caption="3D Hagen–Poiseuille pipe, staircase halfway bounce-back"),
+    dict(name="taylor_green", deck="inputs/taylor_green_2d.toml",
+         key="geometry.cells_across", values=["16", "32", "64"],
+         sets=[], scaling="inverse", caption="2D Taylor–Green vortex decay"),
+]
+
+
+def run_ctest(build):
+    proc = subprocess.run(["ctest", "-L", "validation", "-V", "--timeout", "900"], cwd=build,
+                          capture_output=True, text=True)
+    rows = []
+    for line in proc.stdout.splitlines():
+        m = re.search(r"VALIDATION (.*)$", line)
+        if not m:
+            continue
+        fields = dict(kv.split("=", 1) for kv in m.group(1).split() if "=" in kv)
+        rows.append(fields)
+    summary = [l for l in proc.stdout.splitlines() if "tests passed" in l or "tests failed" in l]
+    return rows, (summary[-1] if summary else "ctest printed no summary"), proc.returncode
+
+
+def run_series(s, lbdem, outdir):
+    cmd = [sys.executable, str(ROOT / "tools/convergence.py"), str(ROOT / s["deck"]),
+           "--key", s["key"], "--values", *s["values"], "--lbdem", str(lbdem),
+           "--out", str(outdir), "--title", s["caption"], "--scaling", s["scaling"]]
+    for kv in s["sets"]:
+        cmd += ["--set", kv]
+    if s.get("metric"):
+        cmd += ["--metric", s["metric"]]
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+    return " ".join(["tools/convergence.py", s["deck"], "--key", s["key"], "--values",
+                     *s["values"]] + [f"--set {kv}" for kv in s["sets"]])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
+    ap.add_argument("--build", default=str(ROOT / "build/release"))
+    ap.add_argument("--skip-ctest", action="store_true")
+    ap.add_argument("--skip-series", action="store_true")
+    ap.add_argument("--only", nargs="*")
+    args = ap.parse_args()
+
+    docs = ROOT / "docs"
+    vdir = docs / "validation"
+    vdir.mkdir(parents=True, exist_ok=True)
+    suite_md = vdir / "suite.md"
+    if not args.skip_ctest:
+        rows, summary, rc = run_ctest(args.build)
+        keys = []
+        for r in rows:
+            for k in r:
+                if k not in ("case", "error", "wall_s") and k not in keys:
+                    keys.append(k)
+        lines = [f"`ctest -L validation -V` ({summary})", "",
+                 "| case | error | wall s | " + " | ".join(keys) + " |",
+                 "|---|---|---|" + "---|" * len(keys)]
+        for r in rows:
+            lines.append(f"| {r.get('case','?')} | {r.get('error','')} | {r.get('wall_s','')} | "
+                         + " | ".join(r.get(k, "") for k in keys) + " |")
+        suite_md.write_text("\n".join(lines) + "\n")
+    series_md = []
+    for s in SERIES:
+        if args.only and s["name"] not in args.only:
+            continue
+        out = vdir / s["name"]
+        if not args.skip_series:
+            cmdline = run_series(s, args.lbdem, out)
+            (out / "command.txt").write_text(cmdline + "\n")
+    for s in SERIES:
+        out = vdir / s["name"]
+        if not (out / "convergence.md").exists():
+            continue
+        cmdline = (out / "command.txt").read_text().strip() if (out / "command.txt").exists() else ""
+        series_md.append(f"### {s['caption']}\n\n`{cmdline}`\n\n"
+                         + (out / "convergence.md").read_text()
+                         + f"\n![error vs run time](validation/{s['name']}/convergence.png)\n")
+
+    text = [HEADER]
+    text.append("## The validation suite\n")
+    text.append(suite_md.read_text() if suite_md.exists() else "(not run)\n")
+    text.append("\n## Error against run time\n")
+    text.append(SERIES_INTRO)
+    text += series_md
+    extra = docs / "validation_notes.md"
+    if extra.exists():
+        text.append("\n" + extra.read_text())
+    (docs / "validation.md").write_text("\n".join(text))
+    print(f"wrote {docs / 'validation.md'}")
+
+
+HEADER = """# Validation
+
+*Generated by `/usr/bin/python3 tools/validation_report.py` on this project's 2-core machine;
+do not edit by hand (notes that are not numbers live in `docs/validation_notes.md`, which the
+script appends).*
+
+Every case is a test that asserts against an analytic or reference answer with a tolerance,
+and prints its error beside its wall time. The suite runs under CTest label `validation`
+(`tools/test.sh -L validation`).
+"""
+
+SERIES_INTRO = """Each series below is one `tools/convergence.py` run: the deck is run at each
+value of the key, and the table gives cells, steps, wall time, MLUPS, the error against the
+analytic answer and the observed order between consecutive rows. The plot shows error
+against wall time, the figure of merit when choosing a resolution.
+"""
+
+if __name__ == "__main__":
+    main()
