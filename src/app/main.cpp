@@ -30,9 +30,9 @@ int do_check(const std::string& deck_path, const std::vector<std::string>& sets)
     const bool refuse = d.level == Diagnostic::Level::kRefuse;
     warnings += d.level == Diagnostic::Level::kWarning;
     fmt::print(refuse ? stderr : stdout, "{}: {}: {}\n",
-               refuse                                         ? "REFUSED"
+               refuse                                   ? "REFUSED"
                : d.level == Diagnostic::Level::kWarning ? "warning"
-                                                              : "note",
+                                                        : "note",
                d.key, d.message);
   }
   if (r.refused()) {
@@ -68,8 +68,11 @@ int main(int argc, char** argv) {
 
   BenchOptions bopt;
   std::string what;
-  auto* bench = app.add_subcommand("bench", "benchmarks: MLUPS vs bandwidth roofline, particle-steps/s");
-  bench->add_option("what", what, "fluid | dem")->required()->check(CLI::IsMember({"fluid", "dem"}));
+  auto* bench =
+      app.add_subcommand("bench", "benchmarks: MLUPS vs bandwidth roofline, particle-steps/s");
+  bench->add_option("what", what, "fluid | dem")
+      ->required()
+      ->check(CLI::IsMember({"fluid", "dem"}));
   bench->add_flag("--json", bopt.json, "one JSON object per line");
   bench->add_flag("--quick", bopt.quick, "small sizes (smoke test)");
   bench->add_option("--threads", bopt.threads, "thread counts to run (default: 1 2)");

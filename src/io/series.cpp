@@ -58,11 +58,12 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
-void PvdSeries::add(double time_s, int part, const std::string& file_relative) {
+void PvdSeries::add(double time_s, int part, const std::string& file_relative,
+                    const std::string& name) {
   if (file_relative.empty()) {
     throw std::runtime_error("PvdSeries '" + path_.string() + "': empty file name");
   }
-  entries_.push_back({time_s, part, file_relative});
+  entries_.push_back({time_s, part, file_relative, name});
 }
 
 void PvdSeries::write() const {
@@ -76,6 +77,10 @@ void PvdSeries::write() const {
     append_number(xml, e.time);
     xml += "\" group=\"\" part=\"";
     xml += std::to_string(e.part);
+    if (!e.name.empty()) {
+      xml += "\" name=\"";
+      xml += xml_attribute(e.name);
+    }
     xml += "\" file=\"";
     xml += xml_attribute(e.file);
     xml += "\"/>\n";

@@ -1,13 +1,13 @@
 #include "lbdem/scene/deck.hpp"
 
 #include <fmt/format.h>
+#include <toml++/toml.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "lbdem/core/error.hpp"
 
@@ -19,11 +19,21 @@ std::string json_quote(std::string_view s) {
   std::string out = "\"";
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20)
           out += fmt::format("\\u{:04x}", static_cast<int>(c));
@@ -48,12 +58,18 @@ namespace {
 
 const char* type_name(ValueType t) {
   switch (t) {
-    case ValueType::kReal: return "number";
-    case ValueType::kInt: return "integer";
-    case ValueType::kBool: return "boolean";
-    case ValueType::kString: return "string";
-    case ValueType::kRealList: return "array of numbers";
-    case ValueType::kStringList: return "array of strings";
+    case ValueType::kReal:
+      return "number";
+    case ValueType::kInt:
+      return "integer";
+    case ValueType::kBool:
+      return "boolean";
+    case ValueType::kString:
+      return "string";
+    case ValueType::kRealList:
+      return "array of numbers";
+    case ValueType::kStringList:
+      return "array of strings";
   }
   return "?";
 }
@@ -188,20 +204,19 @@ std::string Schema::markdown() const {
   std::string md;
   for (const auto& t : tables_) {
     md += fmt::format("\n## `[{}]`\n\n{}{}\n\n", t.name, t.doc,
-                      t.optional ? " *Optional table: its presence switches the module on.*"
-                                 : "");
+                      t.optional ? " *Optional table: its presence switches the module on.*" : "");
     md += "| key | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n";
     for (const auto& k : keys_) {
       const auto dot = k.key.rfind('.');
       if (k.key.substr(0, dot) != t.name) continue;
-      std::string def = k.required                                   ? "**required**"
+      std::string def = k.required ? "**required**"
                         : !std::holds_alternative<std::monostate>(k.fallback)
                             ? "`" + format_value(k.fallback) + "`"
                         : !k.fallback_doc.empty() ? k.fallback_doc
                                                   : "(unset)";
-      md += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.key.substr(dot + 1),
-                        type_name(k.type), k.unit.empty() ? "-" : k.unit, def, range_text(k),
-                        k.doc);
+      md +=
+          fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.key.substr(dot + 1),
+                      type_name(k.type), k.unit.empty() ? "-" : k.unit, def, range_text(k), k.doc);
     }
   }
   return md;
@@ -310,14 +325,13 @@ struct Parser {
 
   void check_length(const KeySpec& s, std::size_t len, const std::string& loc) {
     if (len < s.min_len || len > s.max_len)
-      fail(s.key, loc,
-           fmt::format("array has {} elements; allowed: {}", len, range_text(s)));
+      fail(s.key, loc, fmt::format("array has {} elements; allowed: {}", len, range_text(s)));
   }
 
   void walk(const toml::table& t, const std::string& prefix) {
     for (auto&& [k, node] : t) {
-      const std::string name = prefix.empty() ? std::string(k.str())
-                                              : prefix + "." + std::string(k.str());
+      const std::string name =
+          prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
       const std::string loc = at(node, name);
       if (node.is_table()) {
         if (!schema.find_table(name)) {
@@ -362,8 +376,7 @@ void apply_override(toml::table& root, const std::string& kv,
       t->insert(part, toml::table{});
       n = t->get(part);
     }
-    if (!n->is_table())
-      throw DeckError(key, "--set", "'" + part + "' is a value, not a table");
+    if (!n->is_table()) throw DeckError(key, "--set", "'" + part + "' is a value, not a table");
     t = n->as_table();
   }
   t->insert_or_assign(key.substr(start), *parsed.get("v"));
@@ -371,7 +384,6 @@ void apply_override(toml::table& root, const std::string& kv,
 }
 
 }  // namespace
-
 
 Deck Deck::from_string(std::string_view text, const Schema& schema,
                        const std::vector<std::string>& overrides, std::string source) {
@@ -408,8 +420,8 @@ Deck Deck::from_string(std::string_view text, const Schema& schema,
     // A sub-table is resolved when its top-level table is present (or is non-optional).
     const std::string top = table.substr(0, table.find('.'));
     const TableSpec* top_spec = schema.find_table(top);
-    const bool resolved = d.has(table) || (ts && !ts->optional && (d.has(top) || !top_spec ||
-                                                                   !top_spec->optional));
+    const bool resolved =
+        d.has(table) || (ts && !ts->optional && (d.has(top) || !top_spec || !top_spec->optional));
     if (!resolved || d.values_.count(spec.key)) continue;
     if (spec.required)
       throw DeckError(spec.key, source,
@@ -442,24 +454,30 @@ bool Deck::given(std::string_view key) const {
   return it != where_.end() && it->second != "default";
 }
 
-bool Deck::has_value(std::string_view key) const { return values_.count(key) > 0; }
+bool Deck::has_value(std::string_view key) const {
+  return values_.count(key) > 0;
+}
 
 const Value& Deck::get(std::string_view key, ValueType t) const {
   const KeySpec* s = schema_->find_key(key);
   if (!s || s->type != t)
-    throw std::logic_error(fmt::format("deck: key {} read as {} but declared otherwise", key,
-                                       type_name(t)));
+    throw std::logic_error(
+        fmt::format("deck: key {} read as {} but declared otherwise", key, type_name(t)));
   auto it = values_.find(key);
   if (it == values_.end())
     throw DeckError(std::string(key), source_.string(), "no value given and no default: set it");
   return it->second;
 }
 
-double Deck::real(std::string_view k) const { return std::get<double>(get(k, ValueType::kReal)); }
+double Deck::real(std::string_view k) const {
+  return std::get<double>(get(k, ValueType::kReal));
+}
 long long Deck::integer(std::string_view k) const {
   return std::get<long long>(get(k, ValueType::kInt));
 }
-bool Deck::boolean(std::string_view k) const { return std::get<bool>(get(k, ValueType::kBool)); }
+bool Deck::boolean(std::string_view k) const {
+  return std::get<bool>(get(k, ValueType::kBool));
+}
 const std::string& Deck::string(std::string_view k) const {
   return std::get<std::string>(get(k, ValueType::kString));
 }

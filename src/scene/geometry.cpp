@@ -11,10 +11,14 @@ namespace lbdem::scene {
 
 std::string to_string(Shape s) {
   switch (s) {
-    case Shape::kChannel: return "channel";
-    case Shape::kDuct: return "duct";
-    case Shape::kPipe: return "pipe";
-    case Shape::kBox: return "box";
+    case Shape::kChannel:
+      return "channel";
+    case Shape::kDuct:
+      return "duct";
+    case Shape::kPipe:
+      return "pipe";
+    case Shape::kBox:
+      return "box";
   }
   return "?";
 }
@@ -77,8 +81,7 @@ Geometry geometry_from_deck(const Deck& d) {
   const Real L = d.real("geometry.length");
   Real H = 0, W = 0;
   if (g.shape == Shape::kPipe) {
-    if (!d.has_value("geometry.radius"))
-      d.fail("geometry.radius", "a pipe needs geometry.radius");
+    if (!d.has_value("geometry.radius")) d.fail("geometry.radius", "a pipe needs geometry.radius");
     if (d.given("geometry.height") || d.given("geometry.width"))
       d.fail(d.given("geometry.height") ? "geometry.height" : "geometry.width",
              "a pipe is sized by geometry.radius; remove height/width");

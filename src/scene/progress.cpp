@@ -21,9 +21,8 @@ Progress::Progress(bool enabled, long total_steps)
 std::string Progress::format_line(long step, long total, double t_s, double wall_s,
                                   double cell_updates, const std::string& note) {
   const double eta = step > 0 ? wall_s * double(total - step) / double(step) : -1;
-  std::string line = fmt::format("step {}/{} ({:.1f}%)  t = {:.4g} s  wall {}  ETA {}", step,
-                                 total, 100.0 * double(step) / double(total), t_s, hms(wall_s),
-                                 hms(eta));
+  std::string line = fmt::format("step {}/{} ({:.1f}%)  t = {:.4g} s  wall {}  ETA {}", step, total,
+                                 100.0 * double(step) / double(total), t_s, hms(wall_s), hms(eta));
   if (cell_updates > 0 && wall_s > 0)
     line += fmt::format("  {:.1f} MLUPS", cell_updates / wall_s / 1e6);
   if (!note.empty()) line += "  " + note;

@@ -22,8 +22,7 @@ void declare_common_keys(Schema& s) {
   s.integer("simulation.steps", "-",
             "number of steps of the coarsest module (fluid step when a fluid is present)")
       .at_least(1);
-  s.integer("simulation.watchdog_every", "-",
-            "steps between checks for NaN/Inf and runaway values")
+  s.integer("simulation.watchdog_every", "-", "steps between checks for NaN/Inf and runaway values")
       .fallback(100LL)
       .at_least(1);
   s.integer("simulation.seed", "-", "seed of the counter-based random streams")

@@ -4,16 +4,16 @@
 
 #include <fmt/format.h>
 #include <omp.h>
+#include <toml++/toml.h>
 #include <unistd.h>
+#include <vtkVersion.h>
 
+#include <Eigen/Core>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
-#include <toml++/toml.h>
-#include <vtkVersion.h>
-#include <Eigen/Core>
 
 #include "lbdem/core/error.hpp"
 #include "lbdem/io/atomic_file.hpp"
@@ -98,7 +98,8 @@ Scene build_scene(const Deck& deck) {
   if (!has_end && !has_steps)
     deck.fail("simulation.end_time", "missing: give simulation.end_time (s) or simulation.steps");
   s.steps = has_steps ? deck.integer("simulation.steps")
-                      : std::max<long>(1, std::lround(deck.real("simulation.end_time") / s.dt));
+                      : std::max<long>(1, static_cast<long>(std::ceil(
+                                              deck.real("simulation.end_time") / s.dt - 1e-9)));
   const double end = static_cast<double>(s.steps) * s.dt;
 
   if (has_frames)
@@ -108,8 +109,8 @@ Scene build_scene(const Deck& deck) {
   else
     s.frame_every = has_every ? deck.real("output.every") : end / 10;
   if (!deck.boolean("output.vtk")) s.frame_every = 0;
-  s.series_every = deck.has_value("output.series_every") ? deck.real("output.series_every")
-                                                         : end / 100;
+  s.series_every =
+      deck.has_value("output.series_every") ? deck.real("output.series_every") : end / 100;
   return s;
 }
 
@@ -218,7 +219,13 @@ int run(const Deck& deck, const RunOptions& opt) {
   Report report;
   for (Module* m : scene.all()) m->report(report);
   add_loop_report(scene, report);
-  print_report(report, stdout);
+  if (opt.progress) {
+    print_report(report, stdout);
+  } else {  // quiet: only what needs attention
+    Report attention;
+    attention.diagnostics = report.diagnostics;
+    print_report(attention, stderr);
+  }
   if (report.refused()) {
     fmt::print(stderr, "lbdem: the run did not start (see REFUSED above)\n");
     return kExitRefused;
@@ -239,10 +246,11 @@ int run(const Deck& deck, const RunOptions& opt) {
   io::CsvSeries csv(dir / "series.csv");
   long frame = 0;
   auto write_frame = [&](double t) {
-    for (std::size_t i = 0; i < scene.all().size(); ++i) {
-      Module* m = scene.all()[i];
+    // Fluid first: ParaView numbers the blocks in the order the parts first appear.
+    for (Module* m : {scene.fluid.get(), scene.particles.get()}) {
+      if (!m) continue;
       for (const auto& file : m->write_frame(dir, frame))
-        pvd.add(t, m == scene.fluid.get() ? 0 : 1, file);
+        pvd.add(t, m == scene.fluid.get() ? 0 : 1, file, m->name());
     }
     pvd.write();
     ++frame;
@@ -315,7 +323,8 @@ int run(const Deck& deck, const RunOptions& opt) {
   st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   for (Module* m : scene.all()) m->results(st.results);
   write_run_json(dir, deck, report, scene, st);
-  for (const auto& [k, v] : st.results) fmt::print("result {} = {:.6g}\n", k, v);
+  if (opt.progress)
+    for (const auto& [k, v] : st.results) fmt::print("result {} = {:.6g}\n", k, v);
   fmt::print("lbdem: {} steps in {:.3f} s ({:.2f} MLUPS); output in {}\n", st.step, st.wall_s,
              st.wall_s > 0 ? st.cell_updates / st.wall_s / 1e6 : 0.0, dir.string());
   return kExitOk;

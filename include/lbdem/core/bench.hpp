@@ -5,9 +5,9 @@
 namespace lbdem {
 
 struct BenchOptions {
-  bool json = false;              ///< one JSON object per line instead of a table
-  bool quick = false;             ///< small sizes, few steps (smoke test in CI)
-  std::vector<int> threads{1, 2}; ///< thread counts to run
+  bool json = false;               ///< one JSON object per line instead of a table
+  bool quick = false;              ///< small sizes, few steps (smoke test in CI)
+  std::vector<int> threads{1, 2};  ///< thread counts to run
 };
 
 }  // namespace lbdem

@@ -6,10 +6,10 @@
 namespace lbdem {
 
 struct Derived {
-  std::string name;   ///< e.g. "tau", "lattice Mach"
-  double value;       ///< in `unit`
-  std::string unit;   ///< "-", "m", "s", ...
-  std::string note;   ///< optional: which criterion set it, etc.
+  std::string name;  ///< e.g. "tau", "lattice Mach"
+  double value;      ///< in `unit`
+  std::string unit;  ///< "-", "m", "s", ...
+  std::string note;  ///< optional: which criterion set it, etc.
 };
 
 struct Diagnostic {

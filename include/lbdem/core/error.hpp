@@ -8,10 +8,10 @@ namespace lbdem {
 /// Exit codes of the lbdem binary (documented in docs/deck.md).
 enum ExitCode : int {
   kExitOk = 0,
-  kExitFailure = 1,    ///< unexpected error (I/O, internal)
-  kExitDeck = 2,       ///< deck or command line is invalid
-  kExitRefused = 3,    ///< settings outside the stable/valid range: the run did not start
-  kExitWatchdog = 4,   ///< the run went unstable and was stopped by the watchdog
+  kExitFailure = 1,   ///< unexpected error (I/O, internal)
+  kExitDeck = 2,      ///< deck or command line is invalid
+  kExitRefused = 3,   ///< settings outside the stable/valid range: the run did not start
+  kExitWatchdog = 4,  ///< the run went unstable and was stopped by the watchdog
 };
 
 /// A deck error: names the key and the line it came from ("--set" for overrides).

@@ -12,8 +12,9 @@ namespace lbdem::io {
 class PvdSeries {
  public:
   explicit PvdSeries(std::filesystem::path path) : path_(std::move(path)) {}
-  /// `part` distinguishes fluid (0) and particles (1) at the same time step.
-  void add(double time_s, int part, const std::string& file_relative);
+  /// `part` distinguishes fluid (0) and particles (1) at the same time step; `name` is the
+  /// block name ParaView shows ("fluid", "particles").
+  void add(double time_s, int part, const std::string& file_relative, const std::string& name = {});
   void write() const;  ///< atomically rewrite the .pvd
   std::size_t size() const { return entries_.size(); }
 
@@ -22,6 +23,7 @@ class PvdSeries {
     double time;
     int part;
     std::string file;
+    std::string name;
   };
   std::filesystem::path path_;
   std::vector<Entry> entries_;

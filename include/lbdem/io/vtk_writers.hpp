@@ -13,14 +13,15 @@ namespace lbdem::io {
 struct DataArray {
   std::string name;
   int components = 1;
-  std::vector<double> f64;         ///< double data (x fastest, then y, then z for images)
-  std::vector<float> f32;          ///< float data (smaller files)
-  std::vector<std::int32_t> i32;   ///< integer data (flags, counts)
-  std::vector<std::int64_t> i64;   ///< ids
+  std::vector<double> f64;        ///< double data (x fastest, then y, then z for images)
+  std::vector<float> f32;         ///< float data (smaller files)
+  std::vector<std::int32_t> i32;  ///< integer data (flags, counts)
+  std::vector<std::int64_t> i64;  ///< ids
   std::size_t tuples() const;
 };
 
-/// Regular grid of nodes: `nodes` per axis (nz = 1 in 2D), node (i,j,k) at origin + spacing·(i,j,k).
+/// Regular grid of nodes: `nodes` per axis (nz = 1 in 2D), node (i,j,k) at origin +
+/// spacing·(i,j,k).
 struct ImageGrid {
   std::array<int, 3> nodes{1, 1, 1};
   std::array<double, 3> origin{0, 0, 0};

@@ -22,7 +22,7 @@ struct KeySpec {
   ValueType type = ValueType::kReal;
   std::string unit;  ///< SI unit, "-" for dimensionless
   std::string doc;
-  Value fallback;  ///< default; monostate = none
+  Value fallback;            ///< default; monostate = none
   std::string fallback_doc;  ///< how the default is derived when it is not a constant
   bool required = false;
   std::optional<double> min, max;  ///< numeric range (list elements too)

@@ -19,11 +19,11 @@ struct Geometry {
   std::array<Real, 3> lo{0, 0, 0};  ///< m, domain box (pipe: bounding box of the section)
   std::array<Real, 3> hi{0, 0, 0};  ///< m
   std::array<bool, 3> periodic{false, false, false};
-  Real radius = 0;                   ///< m, pipe only; axis along x through the section centre
-  std::array<Real, 2> axis_yz{0, 0}; ///< m, pipe axis position (y, z)
-  int cells_across = 0;              ///< nodes across the height (pipe: across the diameter)
-  Real dx = 0;                       ///< m, lattice spacing
-  std::array<int, 3> cells{1, 1, 1}; ///< lattice nodes per axis (z = 1 in 2D)
+  Real radius = 0;                    ///< m, pipe only; axis along x through the section centre
+  std::array<Real, 2> axis_yz{0, 0};  ///< m, pipe axis position (y, z)
+  int cells_across = 0;               ///< nodes across the height (pipe: across the diameter)
+  Real dx = 0;                        ///< m, lattice spacing
+  std::array<int, 3> cells{1, 1, 1};  ///< lattice nodes per axis (z = 1 in 2D)
 
   Real length() const { return hi[0] - lo[0]; }
   Real height() const { return hi[1] - lo[1]; }

@@ -1,0 +1,120 @@
+#!/usr/bin/python3
+"""Run the benchmarks and refresh the generated tables in docs/performance.md.
+
+    /usr/bin/python3 tools/performance_report.py [--lbdem build/release/lbdem]
+        [--only fluid|dem|lammps ...] [--repeats 3]
+
+Each table sits between `<!-- BEGIN name -->` and `<!-- END name -->` markers in
+docs/performance.md; the prose and the notes around them are kept as they are. The raw JSON
+lines go to docs/performance/<name>.jsonl. Medians over --repeats runs of the whole bench.
+"""
+import argparse
+import json
+import re
+import statistics
+import subprocess
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def bench(lbdem, what, repeats):
+    runs = []
+    for _ in range(repeats):
+        p = subprocess.run([str(lbdem), "bench", what, "--json"], capture_output=True, text=True,
+                           check=True)
+        runs.append([json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")])
+    return runs
+
+
+def median_rows(runs, keyf, fields):
+    groups = defaultdict(list)
+    order = []
+    for run in runs:
+        for r in run:
+            k = keyf(r)
+            if k not in groups:
+                order.append(k)
+            groups[k].append(r)
+    out = []
+    for k in order:
+        rows = groups[k]
+        m = dict(rows[0])
+        for f in fields:
+            vals = [r[f] for r in rows if isinstance(r.get(f), (int, float))]
+            if vals:
+                m[f] = statistics.median(vals)
+        m["repeats"] = len(rows)
+        out.append(m)
+    return out
+
+
+def fluid_table(rows):
+    lines = ["| lattice | cells | threads | MLUPS | bandwidth GB/s | roofline MLUPS | fraction |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['lattice']} | {r['cells']} | {r['threads']} | {r['mlups']:.1f} | "
+                     f"{r['bandwidth_gbs']:.1f} | {r['roofline_mlups']:.1f} | "
+                     f"{r['fraction']:.2f} |")
+    return "\n".join(lines)
+
+
+def dem_table(rows):
+    lines = ["| N | solid fraction | threads | particle-steps/s | contacts/particle |",
+             "|---|---|---|---|---|"]
+    for r in rows:
+        cpp = r.get("contacts_per_particle", "")
+        cpp = f"{cpp:.2f}" if isinstance(cpp, float) else str(cpp)
+        lines.append(f"| {r['n']} | {r['fraction']} | {r['threads']} | "
+                     f"{r['particle_steps_per_s']:.3g} | {cpp} |")
+    return "\n".join(lines)
+
+
+def replace_block(text, name, body):
+    pat = re.compile(rf"(<!-- BEGIN {name} -->\n).*?(<!-- END {name} -->)", re.S)
+    if not pat.search(text):
+        raise SystemExit(f"docs/performance.md has no block {name}")
+    return pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
+    ap.add_argument("--only", nargs="*", default=["fluid", "dem", "lammps"])
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    doc = ROOT / "docs/performance.md"
+    text = doc.read_text()
+    raw = ROOT / "docs/performance"
+    raw.mkdir(exist_ok=True)
+    if "fluid" in args.only:
+        runs = bench(args.lbdem, "fluid", args.repeats)
+        (raw / "fluid.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run) + "\n")
+        rows = median_rows(runs, lambda r: (r["lattice"], r["cells"], r["threads"]),
+                           ["mlups", "bandwidth_gbs", "roofline_mlups", "fraction"])
+        text = replace_block(text, "fluid-bench",
+                             f"`lbdem bench fluid --json`, median of {args.repeats} runs:\n\n"
+                             + fluid_table(rows))
+    if "dem" in args.only:
+        runs = bench(args.lbdem, "dem", args.repeats)
+        (raw / "dem.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run) + "\n")
+        rows = median_rows(runs, lambda r: (r["n"], r["fraction"], r["threads"]),
+                           ["particle_steps_per_s", "contacts_per_particle"])
+        text = replace_block(text, "dem-bench",
+                             f"`lbdem bench dem --json`, median of {args.repeats} runs:\n\n"
+                             + dem_table(rows))
+    if "lammps" in args.only:
+        p = subprocess.run(["bash", str(ROOT / "tools/bench_vs_lammps.sh")], capture_output=True,
+                           text=True)
+        (raw / "lammps.txt").write_text(p.stdout + p.stderr)
+        lines = [l for l in p.stdout.splitlines() if l.startswith("ratio") or l.startswith("|")]
+        text = replace_block(text, "lammps",
+                             "`tools/bench_vs_lammps.sh` (same command, one after the other):\n\n```\n"
+                             + "\n".join(lines) + "\n```")
+    doc.write_text(text)
+    print(f"updated {doc}")
+
+
+if __name__ == "__main__":
+    main()
