@@ -42,6 +42,24 @@ SERIES = [
     dict(name="taylor_green", deck="inputs/taylor_green_2d.toml",
          key="geometry.cells_across", values=["16", "32", "64"],
          sets=[], scaling="inverse", caption="2D Taylor–Green vortex decay"),
+    dict(name="dem_hertz_collision", deck="inputs/dem_hertz_collision.toml",
+         key="particles.time_step.dt",
+         values=["5.344e-8", "2.672e-8", "1.336e-8", "6.68e-9", "3.34e-9"],
+         sets=["particles.time_step.allow_unsafe=true"], scaling="direct",
+         metric="contact_time_error", columns=["steps_per_contact"],
+         caption="Elastic Hertz head-on collision: contact duration against the Hertz formula"),
+    dict(name="dem_jkr_collision", deck="inputs/dem_jkr_collision.toml",
+         key="particles.time_step.dt",
+         values=["8e-8", "4e-8", "2e-8", "1e-8", "5e-9", "2.5e-9"],
+         sets=["particles.time_step.allow_unsafe=true"], scaling="direct",
+         metric="restitution_error", columns=["steps_per_contact"],
+         caption="Adhesive JKR collision at 1.5 V_s: restitution against √(1−(V_s/V)²)"),
+    dict(name="dem_pulloff", deck="inputs/dem_pulloff.toml",
+         key="particles.time_step.dt",
+         values=["1.6e-8", "8e-9", "4e-9", "2e-9", "1e-9", "5e-10"],
+         sets=["particles.time_step.allow_unsafe=true"], scaling="direct",
+         metric="detachment_overlap_error", columns=["steps_per_contact"],
+         caption="Quasi-static JKR pull-off: detachment overlap against −δ_c"),
 ]
 
 
@@ -67,10 +85,14 @@ def run_series(s, lbdem, outdir):
         cmd += ["--set", kv]
     if s.get("metric"):
         cmd += ["--metric", s["metric"]]
+    if s.get("columns"):
+        cmd += ["--columns", *s["columns"], "--x-column", s["columns"][0]]
     print("+", " ".join(cmd), flush=True)
     subprocess.run(cmd, check=True)
     return " ".join(["tools/convergence.py", s["deck"], "--key", s["key"], "--values",
-                     *s["values"]] + [f"--set {kv}" for kv in s["sets"]])
+                     *s["values"], "--scaling", s["scaling"]]
+                    + [f"--set {kv}" for kv in s["sets"]]
+                    + ([f"--metric {s['metric']}"] if s.get("metric") else []))
 
 
 def main():

@@ -1,0 +1,101 @@
+// JKR normal force in Marshall's form (physics.md §4.3; [JKR71], [MA09]). Full JKR, not sJKR.
+// γ is the surface energy per surface (Marshall, LAMMPS): F_c = 3πγR*, work of adhesion w = 2γ.
+#pragma once
+#include <cmath>
+
+#include "lbdem/core/real.hpp"
+
+namespace lbdem::dem::contact {
+
+inline const Real kCbrt6 = std::cbrt(6.0);
+/// s_m = 6^{-1/3}: left end of the stable branch, where δ = -δ_c (physics.md §4.3).
+inline const Real kJkrSMin = 1.0 / std::cbrt(6.0);
+/// δ/δ_c at the load-controlled pull-off point x = 2^{-2/3}: -3^{-2/3} = -0.4807 (LAMMPS break).
+inline const Real kJkrLoadPulloffRatio = -1.0 / std::cbrt(9.0);
+
+struct JkrConstants {
+  Real F_c = 0;      ///< N, pull-off force 3πγR
+  Real a0 = 0;       ///< m, zero-load contact radius (9πγR²/E)^{1/3}
+  Real delta_c = 0;  ///< m, critical overlap a0²/(2·6^{1/3}R) (separation at δ = -δ_c)
+};
+
+/// physics.md §4.3: R = R*, E = E*, gamma = surface energy per surface.
+inline JkrConstants jkr_constants(Real R, Real E, Real gamma) {
+  JkrConstants c;
+  c.F_c = 3.0 * kPi * gamma * R;
+  c.a0 = std::cbrt(9.0 * kPi * gamma * R * R / E);
+  c.delta_c = c.a0 * c.a0 / (2.0 * kCbrt6 * R);
+  return c;
+}
+
+/// F_ne/F_c = 4x³ - 4x^{3/2}, x = a/a0 (repulsive positive).
+inline Real jkr_force_ratio(Real x) {
+  return 4.0 * x * x * x - 4.0 * x * std::sqrt(x);
+}
+/// δ/δ_c = 6^{1/3}[2x² - (4/3)x^{1/2}].
+inline Real jkr_overlap_ratio(Real x) {
+  return kCbrt6 * (2.0 * x * x - 4.0 / 3.0 * std::sqrt(x));
+}
+
+/// Stable-branch root s = (a/a0)^{1/2} of g(s) = 2s⁴ - (4/3)s - D, D = δ/(6^{1/3}δ_c)
+/// (physics.md §4.3). Newton converges monotonically from the right (g increasing and convex
+/// for s ≥ s_m); a start left of the root overshoots to the right in one step. Bisection on
+/// [s_m, s] takes over near the double root at δ = -δ_c. `s_guess` ≤ 0: no warm start.
+inline Real jkr_s_from_D(Real D, Real s_guess) {
+  Real s = s_guess > 1.001 * kJkrSMin ? s_guess
+                                      : 1.5 * std::fmax(1.0, std::sqrt(std::sqrt(std::fabs(D))));
+  for (int it = 0; it < 60; ++it) {
+    const Real s3 = s * s * s;
+    const Real g = 2.0 * s3 * s - 4.0 / 3.0 * s - D;
+    const Real dg = 8.0 * s3 - 4.0 / 3.0;
+    if (dg <= 0) break;
+    const Real ds = g / dg;
+    s -= ds;
+    if (std::fabs(ds) <= 1e-14 * s) return s;
+  }
+  if (s < kJkrSMin) s = kJkrSMin;
+  // Bisection fallback (double root near D = -6^{-1/3}).
+  Real lo = kJkrSMin, hi = s;
+  if (2.0 * hi * hi * hi * hi - 4.0 / 3.0 * hi - D < 0) return hi;
+  for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+    const Real mid = 0.5 * (lo + hi);
+    const Real g = 2.0 * mid * mid * mid * mid - 4.0 / 3.0 * mid - D;
+    (g > 0 ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+/// Contact radius a(δ) on the stable branch; requires δ ≥ -δ_c. a_guess ≤ 0: no warm start.
+inline Real jkr_contact_radius(Real delta, const JkrConstants& c, Real a_guess) {
+  const Real D = delta / (kCbrt6 * c.delta_c);
+  const Real s_guess = a_guess > 0 ? std::sqrt(a_guess / c.a0) : 0.0;
+  const Real s = jkr_s_from_D(D, s_guess);
+  return c.a0 * s * s;
+}
+
+/// Elastic JKR normal force (repulsive positive) for contact radius a.
+inline Real jkr_force(Real a, const JkrConstants& c) {
+  return c.F_c * jkr_force_ratio(a / c.a0);
+}
+
+/// Energy dissipated by one approach-separation cycle without damping, in units of F_c δ_c:
+/// ΔE = -∫_{δ_break}^{0} F dδ along the unloading branch (physics.md §4.3, derived), with the
+/// break at x_break (6^{-2/3} for Marshall's -δ_c; 2^{-2/3} for LAMMPS' rule). Exact
+/// antiderivative of the polynomial in √x.
+inline Real jkr_cycle_energy_ratio(Real x_break) {
+  // F/Fc = 4x³ - 4x^{3/2}; dδ/δc = 6^{1/3}(4x - (2/3)x^{-1/2}) dx.
+  // product = 16x⁴ - (8/3)x^{5/2} - 16x^{5/2} + (8/3)x = 16x⁴ - (56/3)x^{5/2} + (8/3)x.
+  auto P = [](Real x) {
+    return 16.0 / 5.0 * std::pow(x, 5.0) - 56.0 / 3.0 * 2.0 / 7.0 * std::pow(x, 3.5) +
+           4.0 / 3.0 * x * x;
+  };
+  const Real x0 = std::cbrt(4.0 / 9.0);  // (2/3)^{2/3}: δ = 0
+  return -kCbrt6 * (P(x0) - P(x_break));
+}
+
+/// Elastic sticking velocity V_s = sqrt(2ΔE/m*) (physics.md §4.3: 1.368 sqrt(F_c δ_c/m*)).
+inline Real jkr_sticking_velocity(const JkrConstants& c, Real m_eff, Real x_break) {
+  return std::sqrt(2.0 * jkr_cycle_energy_ratio(x_break) * c.F_c * c.delta_c / m_eff);
+}
+
+}  // namespace lbdem::dem::contact

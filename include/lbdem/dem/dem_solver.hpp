@@ -1,0 +1,165 @@
+// The particle solver: velocity Verlet (physics.md §4.2) over the particle store, contacts from
+// the half neighbour list evaluated once into a contact array and gathered per particle in a
+// fixed order (§4.9: bitwise identical results for any thread count), walls (§4.6), body force
+// and an external-force hook (fluid coupling).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "lbdem/dem/contact/contact_law.hpp"
+#include "lbdem/dem/neighbors/neighbor_list.hpp"
+#include "lbdem/dem/particle_store.hpp"
+#include "lbdem/dem/walls/walls.hpp"
+
+namespace lbdem::dem {
+
+/// Per-particle force/torque arrays an external force adds into (N, N m), indexed by slot.
+struct ForceArrays {
+  Real *fx, *fy, *fz, *tx, *ty, *tz;
+};
+
+/// Hook for forces the DEM does not know (fluid drag, ...). Called once per step after the
+/// drift, with positions x^{n+1} and half-step velocities v^{n+1/2} (physics.md §4.2).
+class ExternalForce {
+ public:
+  virtual ~ExternalForce() = default;
+  virtual void add(const ParticleStore& p, Real time, ForceArrays f) = 0;
+  /// Shortest drag relaxation time m/K_p it imposes (s), for the time-step criterion.
+  virtual Real relaxation_time() const { return std::numeric_limits<Real>::infinity(); }
+};
+
+/// Which contact slots are switched on (runtime; the solver picks the template once per sweep).
+struct ContactChoice {
+  bool jkr = true;         ///< particle-particle normal: JKR (true) or Hertz
+  bool damping = true;     ///< Tsuji normal (and tangential) dashpot
+  bool tangential = true;  ///< Mindlin sliding spring with Coulomb limit
+  bool rolling = false;    ///< Dominik-Tielens rolling resistance (JKR only)
+  bool twisting = false;   ///< Marshall twisting resistance
+  bool wall_jkr = true;    ///< particle-wall normal: JKR or Hertz
+};
+
+struct DemConfig {
+  int dimension = 3;
+  std::array<Real, 3> lo{0, 0, 0}, hi{0, 0, 0};
+  std::array<bool, 3> periodic{false, false, false};
+  bool remove_outside_x = false;  ///< open x ends: particles with x outside [lo, hi] are removed
+  std::vector<Wall> walls;
+  ContactChoice choice;
+  contact::ContactMaterial pair, wall;
+  bool freeze_walls = false;  ///< the paper's freeze wall (physics.md §4.6)
+  Real dt = 1e-8;             ///< s
+  Real skin = 0;              ///< m, Verlet skin
+  Real max_radius = 0;        ///< m, largest radius that will ever be present (cell size)
+  V3 gravity;                 ///< m/s², body force per unit mass
+};
+
+/// Statistics for series.csv and the checks (all deterministic: serial sums).
+struct DemStats {
+  Real kinetic_energy = 0;  ///< J, translational + rotational
+  Real max_speed = 0;       ///< m/s
+  long contacts = 0;        ///< active particle-particle contacts
+  long wall_contacts = 0;   ///< active particle-wall contacts
+  long frozen = 0;          ///< frozen particles
+};
+
+class DemSolver {
+ public:
+  explicit DemSolver(DemConfig cfg);
+
+  ParticleStore& particles() { return p_; }
+  const ParticleStore& particles() const { return p_; }
+  const DemConfig& config() const { return cfg_; }
+
+  /// Build neighbours and the initial forces (call after adding particles, before step()).
+  void initialize();
+  void step();
+  Real dt() const { return cfg_.dt; }
+  void set_dt(Real dt) { cfg_.dt = dt; }
+  Real time() const { return time_; }
+  long steps() const { return steps_; }
+  void set_external_force(std::shared_ptr<ExternalForce> f) { external_ = std::move(f); }
+  /// Force a neighbour rebuild before the next force evaluation (insertion, flags changed).
+  void request_rebuild() { need_rebuild_ = true; }
+
+  DemStats stats() const;
+  long removed() const { return removed_; }
+  long rebuilds() const { return rebuilds_; }
+  std::size_t pair_count() const { return nl_.pi.size(); }
+  /// Number of active contacts of each particle slot (output).
+  std::vector<std::int32_t> contacts_per_particle() const;
+  /// Aggregate label per slot: smallest id of its connected component of active contacts.
+  std::vector<std::int32_t> aggregate_labels() const;
+
+  // Validation probes (cheap, by search): contact between particles with ids a and b.
+  struct PairProbe {
+    bool listed = false, active = false;
+    Real delta = 0, F_n = 0, F_t = 0, a = 0;  ///< F_n: normal component of the force on a
+                                              ///< along the a→b normal, repulsive positive
+  };
+  PairProbe probe_pair(std::int64_t id_a, std::int64_t id_b) const;
+  /// Contact of particle `id` with wall `w` during the last force evaluation.
+  void set_wall_probe(std::int64_t id, int wall) { probe_id_ = id, probe_wall_ = wall; }
+  const contact::ContactOut& wall_probe() const { return wall_probe_out_; }
+  bool wall_probe_active() const { return wall_probe_active_; }
+  std::size_t memory_bytes() const;
+  /// Largest overlap of an active particle-particle contact divided by the smaller radius.
+  Real max_overlap_ratio() const;
+
+ private:
+  struct PairConst {
+    Real R, m;  ///< R*, m* (m* = 0: both fixed, skip)
+    contact::JkrConstants jkr;
+    Real r_break;  ///< m, centre distance beyond which an active contact has broken
+  };
+  /// What the second particle of pair k needs: F = force on the first particle (the second
+  /// gets -F); T = n × F_t without rolling/twisting (torques r_i T and r_j T), else T_j.
+  struct PairForce {
+    V3 F, T;
+  };
+
+  void rebuild();
+  void compute_forces(bool kick);
+  template <class S, bool kMono>
+  void pair_sweep();
+  template <class SW, bool kWalls>
+  void particle_sweep(bool kick);
+  void dispatch_pairs();
+  void dispatch_particles(bool kick);
+
+  DemConfig cfg_;
+  ParticleStore p_;
+  NeighborList nl_;
+  /// Packed position + radius for the pair sweep's scattered reads of the partner j (one
+  /// cache line instead of four SoA lines), refreshed by the drift and at every rebuild.
+  struct PosR {
+    Real x, y, z, r;
+  };
+  std::vector<PosR> posr_;
+  void pack_all();
+  std::vector<PairConst> pc_;  ///< per-pair constants (empty when mono_)
+  bool mono_ = false;          ///< one radius, no fixed particles: constants in mono_c_
+  PairConst mono_c_{};
+  std::vector<ContactHistory> hist_;
+  std::vector<std::uint64_t> key_;       ///< (min id << 32) | max id
+  std::vector<std::uint8_t> first_min_;  ///< first particle of the pair has the smaller id
+  std::vector<PairForce> pf_;
+  std::vector<std::uint8_t> touch_;  ///< pf_[k] holds this step's force (else it is stale)
+  std::vector<std::pair<std::uint64_t, std::int64_t>> old_keys_;
+  std::vector<std::int32_t> perm_;
+  std::shared_ptr<ExternalForce> external_;
+  std::vector<Real> ext_[6];
+  Real time_ = 0;
+  long steps_ = 0, removed_ = 0, rebuilds_ = 0;
+  bool need_rebuild_ = true, initialized_ = false;
+  Real extra_ = 0;  ///< listed beyond r_i + r_j: δ_c,max·|break ratio| + skin
+  std::int64_t probe_id_ = -1;
+  int probe_wall_ = -1;
+  contact::ContactOut wall_probe_out_{};
+  bool wall_probe_active_ = false;
+  int froze_flag_ = 0, probe_hit_flag_ = 0;  ///< set inside the force sweep (atomic writes)
+};
+
+}  // namespace lbdem::dem

@@ -1,0 +1,85 @@
+// The particle (DEM) module: reads [particles], owns a DemSolver, writes particles_*.vtp,
+// series, report and validation results. Tests reach the solver through dynamic_cast.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lbdem/dem/dem_solver.hpp"
+#include "lbdem/dem/time_step.hpp"
+#include "lbdem/scene/geometry.hpp"
+#include "lbdem/scene/module.hpp"
+
+namespace lbdem::dem {
+
+class ValidationProbe;
+
+/// One particle of the initial state (deck list or generated fill).
+struct InitialParticle {
+  Real x[3], v[3], r;
+  std::uint8_t flags;
+};
+
+/// What the [particles.init] table asks for (read in the constructor, generated in initialize()).
+struct InitSpec {
+  std::string mode = "lattice";  ///< lattice | random | list
+  Real solid_fraction = 0;
+  long long count = -1;
+  std::array<Real, 3> region_lo{}, region_hi{};
+  Real velocity_rms = 0;
+  std::array<Real, 3> mean_velocity{0, 0, 0};
+  bool zero_momentum = true;
+  std::vector<InitialParticle> list;  ///< list mode
+  long long max_attempts = 100;
+  std::uint64_t seed = 1;
+};
+
+/// The deck of `lbdem bench dem` (the LAMMPS in.bench_jkr system) for n³ particles at solid
+/// fraction phi (dem_bench.cpp).
+std::string bench_deck(int n, double phi, long steps, long long seed);
+
+class ParticleModule : public scene::Module {
+ public:
+  ParticleModule(const scene::Deck& deck, const scene::Geometry& geom);
+  std::string name() const override { return "particles"; }
+  void initialize() override;
+  double dt() const override { return solver_ ? solver_->dt() : cfg_.dt; }
+  void set_dt(double dt_s) override;
+  void step() override;
+  std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) override;
+  void series(scene::NamedValues& out) const override;
+  void report(Report& r) const override;
+  void check_health(long step) const override;
+  void results(scene::NamedValues& out) const override;
+  double memory_bytes() const override;
+  std::string progress_note() const override;
+
+  /// Attach forces the DEM does not know (fluid drag, ...). Its relaxation_time() enters the
+  /// automatic step as the drag criterion (τ/5, physics.md §4.7); without a deck dt the step
+  /// is lowered accordingly (call before the time loop asks dt()).
+  void set_external_force(std::shared_ptr<ExternalForce> f);
+
+  DemSolver& solver() { return *solver_; }
+  const DemSolver& solver() const { return *solver_; }
+  const DemConfig& config() const { return cfg_; }
+
+ private:
+  void generate(std::vector<InitialParticle>& out) const;
+
+  scene::Geometry geom_;
+  DemConfig cfg_;
+  InitSpec init_;
+  Real diameter_ = 0, polydispersity_ = 0, density_ = 0, youngs_ = 0, poisson_ = 0;
+  Real restitution_ = 1, impact_speed_ = 0, safety_ = 1, dt_auto_ = 0;
+  bool allow_unsafe_ = false, dt_given_ = false;
+  std::string dt_source_, auto_source_, vcase_ = "none";
+  std::vector<TimeStepCriterion> criteria_;
+  TimeStepInputs ts_inputs_;
+  std::shared_ptr<ExternalForce> external_;
+  std::vector<Diagnostic> diagnostics_;
+  std::unique_ptr<DemSolver> solver_;
+  std::shared_ptr<ValidationProbe> probe_;  // validation case (dem_probe.cpp)
+  Real ke0_ = 0;
+};
+
+}  // namespace lbdem::dem

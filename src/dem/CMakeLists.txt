@@ -1,0 +1,11 @@
+add_library(lbdem_dem STATIC
+  dem_bench.cpp
+  dem_keys.cpp
+  dem_module.cpp
+  dem_probe.cpp
+  dem_solver.cpp
+  neighbor_list.cpp
+  particle_store.cpp
+  time_step.cpp)
+target_link_libraries(lbdem_dem PUBLIC lbdem_core lbdem_io)
+target_link_libraries(lbdem_dem PUBLIC lbdem_scene)  # bench builds its system from a deck (full_schema)

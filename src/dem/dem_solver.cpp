@@ -1,0 +1,534 @@
+#include "lbdem/dem/dem_solver.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace lbdem::dem {
+
+namespace {
+
+template <bool... Bs>
+struct BoolPack {};
+template <class F, bool... Bs>
+void dispatch(F&& f, BoolPack<Bs...> p) {
+  f(p);
+}
+template <class F, bool... Bs, class... R>
+void dispatch(F&& f, BoolPack<Bs...>, bool b, R... r) {
+  if (b)
+    dispatch(f, BoolPack<Bs..., true>{}, r...);
+  else
+    dispatch(f, BoolPack<Bs..., false>{}, r...);
+}
+
+inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+  const auto lo = static_cast<std::uint64_t>(std::min(a, b));
+  const auto hi = static_cast<std::uint64_t>(std::max(a, b));
+  return (lo << 32) | hi;
+}
+
+}  // namespace
+
+DemSolver::DemSolver(DemConfig cfg) : cfg_(std::move(cfg)) {
+  p_.n_walls = static_cast<int>(cfg_.walls.size());
+  Real dc = 0;
+  if (cfg_.choice.jkr && cfg_.max_radius > 0)
+    dc = contact::jkr_constants(0.5 * cfg_.max_radius, cfg_.pair.E, cfg_.pair.gamma).delta_c;
+  extra_ = std::fabs(cfg_.pair.break_ratio) * dc * (1 + 1e-9) + cfg_.skin;
+  nl_.configure(cfg_.dimension, cfg_.lo, cfg_.hi, cfg_.periodic, 2 * cfg_.max_radius + extra_);
+}
+
+void DemSolver::initialize() {
+  rebuild();
+  compute_forces(false);
+  initialized_ = true;
+}
+
+void DemSolver::step() {
+  if (!initialized_) initialize();
+  const Real dt = cfg_.dt, half = 0.5 * dt;
+  const std::size_t n = p_.size();
+  const Real lim2 = 0.25 * cfg_.skin * cfg_.skin;
+  // Raw restrict pointers: lets the compiler keep them in registers and vectorise (perf showed
+  // the vector data pointers reloaded every iteration).
+  ParticleStore& P = p_;
+  Real* __restrict x = P.x.data();
+  Real* __restrict y = P.y.data();
+  Real* __restrict z = P.z.data();
+  Real* __restrict vx = P.vx.data();
+  Real* __restrict vy = P.vy.data();
+  Real* __restrict vz = P.vz.data();
+  Real* __restrict wx = P.wx.data();
+  Real* __restrict wy = P.wy.data();
+  Real* __restrict wz = P.wz.data();
+  const Real* __restrict fx = P.fx.data();
+  const Real* __restrict fy = P.fy.data();
+  const Real* __restrict fz = P.fz.data();
+  const Real* __restrict tx = P.tx.data();
+  const Real* __restrict ty = P.ty.data();
+  const Real* __restrict tz = P.tz.data();
+  const Real* __restrict im = P.inv_m.data();
+  const Real* __restrict iI = P.inv_I.data();
+  const Real* __restrict xb = P.xb.data();
+  const Real* __restrict yb = P.yb.data();
+  const Real* __restrict zb = P.zb.data();
+  const std::uint8_t* __restrict fl = P.flags.data();
+  const Real* __restrict rr = P.r.data();
+  PosR* __restrict pr = posr_.data();
+  Real maxd2 = 0;
+  // First half kick + drift (physics.md §4.2). Frozen particles have v = ω = 0 and driven ones
+  // keep their velocity: the kick is multiplied by 0 for both (branch-free). In 2D, F_z and
+  // T_x, T_y are zero (particle_sweep), so v_z = ω_x = ω_y = 0 stay exact.
+#pragma omp parallel for schedule(static) reduction(max : maxd2) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real mk = (fl[i] & (kFrozen | kDriven)) ? 0.0 : 1.0;
+    const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
+    vx[i] += hm * fx[i];
+    vy[i] += hm * fy[i];
+    vz[i] += hm * fz[i];
+    wx[i] += hI * tx[i];
+    wy[i] += hI * ty[i];
+    wz[i] += hI * tz[i];
+    x[i] += dt * vx[i];
+    y[i] += dt * vy[i];
+    z[i] += dt * vz[i];
+    const Real dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
+    maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
+    pr[i] = PosR{x[i], y[i], z[i], rr[i]};
+  }
+  int leave = 0;
+  if (cfg_.remove_outside_x) {
+    const Real xlo = cfg_.lo[0], xhi = cfg_.hi[0];
+    for (std::size_t i = 0; i < n; ++i)
+      if (x[i] > xhi || x[i] < xlo) {
+        P.flags[i] = static_cast<std::uint8_t>(P.flags[i] | kRemove);
+        leave = 1;
+      }
+  }
+  time_ += dt;
+  ++steps_;
+  if (need_rebuild_ || leave || maxd2 > lim2) rebuild();
+  compute_forces(true);
+}
+
+void DemSolver::pack_all() {
+  const std::size_t n = p_.size();
+  posr_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    posr_[i] = PosR{p_.x[i], p_.y[i], p_.z[i], p_.r[i]};
+  }
+}
+
+void DemSolver::rebuild() {
+  const std::size_t n0 = p_.size();
+  for (int a = 0; a < cfg_.dimension; ++a) {
+    if (!cfg_.periodic[a]) continue;
+    std::vector<Real>& c = a == 0 ? p_.x : a == 1 ? p_.y : p_.z;
+    const Real lo = cfg_.lo[a], hi = cfg_.hi[a], L = hi - lo;
+    for (std::size_t i = 0; i < n0; ++i) {
+      while (c[i] < lo) c[i] += L;
+      while (c[i] >= hi) c[i] -= L;
+    }
+  }
+  for (std::size_t i = 0; i < n0; ++i) removed_ += (p_.flags[i] & kRemove) ? 1 : 0;
+  nl_.sort_order(p_, perm_);
+  p_.permute(perm_);
+  nl_.build(p_, extra_);
+  ++rebuilds_;
+
+  // Carry the history of active contacts over by key (min id, max id), physics.md §4.9.
+  old_keys_.clear();
+  for (std::size_t k = 0; k < hist_.size(); ++k)
+    if (hist_[k].active) old_keys_.emplace_back(key_[k], static_cast<std::int64_t>(k));
+  std::sort(old_keys_.begin(), old_keys_.end());
+  std::vector<ContactHistory> old_hist;
+  old_hist.swap(hist_);
+  std::vector<std::uint8_t> old_first;
+  old_first.swap(first_min_);
+
+  const std::size_t np = nl_.pi.size();
+  // Monodisperse and no fixed particles: every pair has the same constants (no per-pair table:
+  // 48 bytes per pair less to stream through the pair sweep).
+  mono_ = p_.size() > 0 && !cfg_.choice.rolling && !cfg_.choice.twisting;
+  for (std::size_t i = 0; i < p_.size() && mono_; ++i)
+    mono_ = p_.r[i] == p_.r[0] && p_.flags[i] == 0;
+  if (mono_) {
+    const Real r = p_.r[0];
+    mono_c_.R = 0.5 * r;
+    mono_c_.m = 0.5 * p_.m[0];
+    mono_c_.jkr = cfg_.choice.jkr ? contact::jkr_constants(mono_c_.R, cfg_.pair.E, cfg_.pair.gamma)
+                                  : contact::JkrConstants{};
+    mono_c_.r_break = 2 * r + std::fabs(cfg_.pair.break_ratio) * mono_c_.jkr.delta_c;
+  }
+  pc_.resize(mono_ ? 0 : np);
+  hist_.assign(np, ContactHistory{});
+  key_.resize(np);
+  first_min_.resize(np);
+  pf_.resize(np);
+  touch_.assign(np, 0);
+  const bool jkr = cfg_.choice.jkr;
+  const Real brk = std::fabs(cfg_.pair.break_ratio);
+#pragma omp parallel if (np >= kParallelMin)
+  {
+    Real last_R = -1;
+    contact::JkrConstants last{};
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < np; ++k) {
+      const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
+      const std::int64_t a = p_.id[i], b = p_.id[j];
+      key_[k] = pair_key(a, b);
+      first_min_[k] = a < b;
+      if (!mono_) {
+        PairConst& c = pc_[k];
+        const Real ri = p_.r[i], rj = p_.r[j];
+        c.R = ri * rj / (ri + rj);
+        // m*: a frozen or driven partner has infinite mass (physics.md §4.6); two frozen
+        // particles never interact (m* = 0 marks the pair as skipped).
+        const bool fi = p_.flags[i] & (kFrozen | kDriven), fj = p_.flags[j] & (kFrozen | kDriven);
+        const bool zi = p_.flags[i] & kFrozen, zj = p_.flags[j] & kFrozen;
+        c.m = (zi && zj)    ? 0.0
+              : (fi && !fj) ? p_.m[j]
+              : (fj && !fi) ? p_.m[i]
+                            : p_.m[i] * p_.m[j] / (p_.m[i] + p_.m[j]);
+        if (jkr) {
+          if (c.R != last_R)
+            last = contact::jkr_constants(c.R, cfg_.pair.E, cfg_.pair.gamma), last_R = c.R;
+          c.jkr = last;
+          c.r_break = ri + rj + brk * last.delta_c;
+        } else {
+          c.jkr = {};
+          c.r_break = ri + rj;
+        }
+      }
+      auto it = std::lower_bound(old_keys_.begin(), old_keys_.end(),
+                                 std::make_pair(key_[k], std::int64_t{-1}));
+      if (it != old_keys_.end() && it->first == key_[k]) {
+        ContactHistory h = old_hist[static_cast<std::size_t>(it->second)];
+        if (old_first[static_cast<std::size_t>(it->second)] != first_min_[k])
+          for (Real& s : h.xs) s = -s;  // ξ_s is odd under i↔j; ξ_R, ξ_T, a are even
+        hist_[k] = h;
+      }
+    }
+  }
+  const std::size_t n = p_.size();
+  pack_all();
+  std::copy(p_.x.begin(), p_.x.end(), p_.xb.begin());
+  std::copy(p_.y.begin(), p_.y.end(), p_.yb.begin());
+  std::copy(p_.z.begin(), p_.z.end(), p_.zb.begin());
+  (void)n;
+  need_rebuild_ = false;
+}
+
+template <class S, bool kMono>
+void DemSolver::pair_sweep() {
+  // Over first particles i (their pairs are contiguous): the force on i is summed here in pair
+  // order and stored in fx..tz; pf_[k] keeps only what the second particle j needs (F on i,
+  // and n × F_t or T_j), gathered in particle_sweep. Same summation order as a separate gather.
+  const std::size_t n = p_.size();
+  const Real dt = cfg_.dt;
+  ParticleStore& P = p_;
+  const contact::ContactMaterial mat = cfg_.pair;
+  const std::int64_t* __restrict first = nl_.first.data();
+  const std::int32_t* __restrict pj = nl_.pj.data();
+  const std::uint8_t* __restrict code = nl_.shift_code.data();
+  const PairConst* __restrict pc = pc_.data();
+  ContactHistory* __restrict hist = hist_.data();
+  PairForce* __restrict pf = pf_.data();
+  std::uint8_t* __restrict touch = touch_.data();
+  const PosR* __restrict PR = posr_.data();
+  const Real* __restrict VX = P.vx.data();
+  const Real* __restrict VY = P.vy.data();
+  const Real* __restrict VZ = P.vz.data();
+  const Real* __restrict WX = P.wx.data();
+  const Real* __restrict WY = P.wy.data();
+  const Real* __restrict WZ = P.wz.data();
+#pragma omp for schedule(static)  // orphaned: the team is opened once in compute_forces
+  for (std::size_t i = 0; i < n; ++i) {
+    if (first[i] == first[i + 1]) continue;  // no pairs: particle_sweep starts from zero
+    V3 Fo{}, To{};
+    const PosR pi_ = PR[i];
+    const Real xi = pi_.x, yi = pi_.y, zi = pi_.z, ri = pi_.r;
+    for (std::int64_t k = first[i]; k < first[i + 1]; ++k) {
+      const PairConst& c = kMono ? mono_c_ : pc[k];
+      ContactHistory& h = hist[k];
+      const auto j = static_cast<std::size_t>(pj[k]);
+      const V3 s = nl_.shift[code[k]];
+      const PosR pj_ = PR[j];
+      const V3 d{pj_.x + s.x - xi, pj_.y + s.y - yi, pj_.z + s.z - zi};
+      const Real r2 = dot(d, d);
+      const Real rj = pj_.r, rsum = ri + rj;
+      // Cheap rejection before any sqrt/JKR work; non-touching pairs only clear their flag.
+      if (c.m == 0 || (!h.active && r2 >= rsum * rsum)) {
+        touch[k] = 0;
+        continue;
+      }
+      if (h.active && r2 >= c.r_break * c.r_break) {
+        h = ContactHistory{};
+        touch[k] = 0;
+        continue;
+      }
+      const Real dist = std::sqrt(r2);
+      contact::ContactGeom g;
+      g.n = (1.0 / dist) * d;
+      g.delta = rsum - dist;
+      const V3 wi{WX[i], WY[i], WZ[i]}, wj{WX[j], WY[j], WZ[j]};
+      g.v_rel = V3{VX[i] - VX[j], VY[i] - VY[j], VZ[i] - VZ[j]} + cross(ri * wi + rj * wj, g.n);
+      g.w_rel = wi - wj;
+      g.R = c.R;
+      g.m = c.m;
+      g.r_i = ri;
+      g.r_j = rj;
+      g.jkr = c.jkr;
+      contact::ContactOut o;
+      if (contact::evaluate_contact<S>(g, mat, h, dt, o)) {
+        Fo += o.F_i;
+        if constexpr (S::kRoll || S::kTwist) {
+          To += o.T_i;
+          pf[k] = PairForce{o.F_i, o.T_j};
+        } else {
+          To += o.nxF;
+          pf[k] = PairForce{o.F_i, o.nxF};
+        }
+        touch[k] = 1;
+      } else {
+        touch[k] = 0;
+      }
+    }
+    P.fx[i] = Fo.x, P.fy[i] = Fo.y, P.fz[i] = Fo.z;
+    P.tx[i] = To.x, P.ty[i] = To.y, P.tz[i] = To.z;
+  }
+}
+
+template <class SW, bool kWalls>
+void DemSolver::particle_sweep(bool kick) {
+  const std::size_t n = p_.size();
+  const Real dt = cfg_.dt, half = 0.5 * dt;
+  ParticleStore& P = p_;
+  const bool ext = external_ != nullptr, two_d = cfg_.dimension == 2;
+  const bool freeze = cfg_.freeze_walls;
+  const V3 g = cfg_.gravity;
+  const bool gravity = g.x != 0 || g.y != 0 || g.z != 0;
+  const int nw = P.n_walls;
+  const contact::ContactMaterial wm = cfg_.wall;
+  const PairForce* __restrict pf = pf_.data();
+  const std::uint8_t* __restrict touch = touch_.data();
+  const bool extra = cfg_.choice.rolling || cfg_.choice.twisting;
+  const std::int64_t* __restrict first = nl_.first.data();
+  const std::int64_t* __restrict in_first = nl_.in_first.data();
+  const std::int32_t* __restrict in_pair = nl_.in_pair.data();
+#pragma omp for schedule(static)  // orphaned: the team is opened once in compute_forces
+  for (std::size_t i = 0; i < n; ++i) {
+    // Fixed-order gather (physics.md §4.9): the pairs where i is first were summed by
+    // pair_sweep (in fx..tz); subtract those where it is second, in CSR order.
+    V3 F{}, T{};
+    if (first[i] < first[i + 1]) F = {P.fx[i], P.fy[i], P.fz[i]}, T = {P.tx[i], P.ty[i], P.tz[i]};
+    for (std::int64_t q = in_first[i]; q < in_first[i + 1]; ++q) {
+      const std::int32_t k = in_pair[q];
+      if (!touch[k]) continue;
+      F -= pf[k].F;
+      T += pf[k].T;  // T_j, or n × F_t (same sign for both partners)
+    }
+    if (!extra) T = P.r[i] * T;
+    std::uint8_t f = P.flags[i];
+    if constexpr (kWalls) {
+      if (!(f & kFrozen)) {
+        const V3 x{P.x[i], P.y[i], P.z[i]};
+        const Real r = P.r[i];
+        for (int w = 0; w < nw; ++w) {
+          const WallContactGeom wg = wall_geometry(cfg_.walls[static_cast<std::size_t>(w)], x, r);
+          ContactHistory& h =
+              P.wall_hist[i * static_cast<std::size_t>(nw) + static_cast<std::size_t>(w)];
+          if (!h.active && wg.delta < 0) continue;
+          if (freeze && wg.delta >= 0 && !(f & kDriven)) {
+            f = static_cast<std::uint8_t>(f | kFrozen);
+            P.flags[i] = f;
+            P.vx[i] = P.vy[i] = P.vz[i] = 0;
+            P.wx[i] = P.wy[i] = P.wz[i] = 0;
+#pragma omp atomic write
+            froze_flag_ = 1;
+            break;
+          }
+          contact::ContactGeom cg;
+          cg.n = wg.n;
+          cg.delta = wg.delta;
+          const V3 wi{P.wx[i], P.wy[i], P.wz[i]};
+          cg.v_rel = V3{P.vx[i], P.vy[i], P.vz[i]} + cross(r * wi, wg.n);
+          cg.w_rel = wi;
+          cg.R = wg.R_eff;
+          cg.m = P.m[i];
+          cg.r_i = r;
+          cg.r_j = 0;
+          if constexpr (SW::kJkr) cg.jkr = contact::jkr_constants(wg.R_eff, wm.E, wm.gamma);
+          contact::ContactOut o;
+          if (contact::evaluate_contact<SW>(cg, wm, h, dt, o)) {
+            F += o.F_i;
+            T += o.T_i;
+            if (P.id[i] == probe_id_ && w == probe_wall_) {
+              wall_probe_out_ = o;  // one particle: a single writer
+#pragma omp atomic write
+              probe_hit_flag_ = 1;
+            }
+          }
+        }
+      }
+    }
+    if (gravity) {
+      const Real m = P.m[i];
+      F += V3{m * g.x, m * g.y, m * g.z};
+    }
+    if (ext) {
+      F += V3{ext_[0][i], ext_[1][i], ext_[2][i]};
+      T += V3{ext_[3][i], ext_[4][i], ext_[5][i]};
+    }
+    if (two_d) F.z = 0, T.x = 0, T.y = 0;
+    P.fx[i] = F.x, P.fy[i] = F.y, P.fz[i] = F.z;
+    P.tx[i] = T.x, P.ty[i] = T.y, P.tz[i] = T.z;
+    if (kick && !(f & (kFrozen | kDriven))) {
+      const Real hm = half * P.inv_m[i], hI = half * P.inv_I[i];
+      P.vx[i] += hm * F.x, P.vy[i] += hm * F.y, P.vz[i] += hm * F.z;
+      P.wx[i] += hI * T.x, P.wy[i] += hI * T.y, P.wz[i] += hI * T.z;
+    }
+  }
+}
+
+void DemSolver::compute_forces(bool kick) {
+  const std::size_t n = p_.size();
+  if (external_) {
+    for (auto& e : ext_) e.assign(n, 0.0);
+    external_->add(p_, time_,
+                   ForceArrays{ext_[0].data(), ext_[1].data(), ext_[2].data(), ext_[3].data(),
+                               ext_[4].data(), ext_[5].data()});
+  }
+  const ContactChoice& c = cfg_.choice;
+  froze_flag_ = 0;
+  probe_hit_flag_ = 0;
+  // One team for both sweeps (one fork/join per force evaluation instead of two); the
+  // implicit barrier of the pair sweep's `omp for` orders it before the gather.
+#pragma omp parallel if (n >= kParallelMin)
+  {
+    if (mono_)
+      dispatch(
+          [&]<bool A, bool B, bool C>(BoolPack<A, B, C>) {
+            pair_sweep<contact::Slots<A, B, C, false, false>, true>();
+          },
+          BoolPack<>{}, c.jkr, c.damping, c.tangential);
+    else
+      dispatch([&]<bool A, bool B, bool C, bool D, bool E>(
+                   BoolPack<A, B, C, D, E>) { pair_sweep<contact::Slots<A, B, C, D, E>, false>(); },
+               BoolPack<>{}, c.jkr, c.damping, c.tangential, c.rolling, c.twisting);
+    if (cfg_.walls.empty()) {
+      particle_sweep<contact::Slots<false, false, false, false, false>, false>(kick);
+    } else {
+      dispatch(
+          [&]<bool A, bool B, bool C, bool D, bool E>(BoolPack<A, B, C, D, E>) {
+            particle_sweep<contact::Slots<A, B, C, D, E>, true>(kick);
+          },
+          BoolPack<>{}, c.wall_jkr, c.damping, c.tangential, c.rolling && c.wall_jkr, c.twisting);
+    }
+  }
+  if (froze_flag_) need_rebuild_ = true;
+  wall_probe_active_ = probe_hit_flag_ != 0;
+}
+
+DemStats DemSolver::stats() const {
+  DemStats s;
+  const ParticleStore& P = p_;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    const Real v2 = P.vx[i] * P.vx[i] + P.vy[i] * P.vy[i] + P.vz[i] * P.vz[i];
+    const Real w2 = P.wx[i] * P.wx[i] + P.wy[i] * P.wy[i] + P.wz[i] * P.wz[i];
+    s.kinetic_energy += 0.5 * P.m[i] * v2 + 0.5 * w2 / P.inv_I[i];
+    s.max_speed = std::max(s.max_speed, std::sqrt(v2));
+    s.frozen += (P.flags[i] & kFrozen) ? 1 : 0;
+    for (int w = 0; w < P.n_walls; ++w)
+      s.wall_contacts +=
+          P.wall_hist[i * static_cast<std::size_t>(P.n_walls) + static_cast<std::size_t>(w)].active;
+  }
+  for (const auto& h : hist_) s.contacts += h.active;
+  return s;
+}
+
+std::vector<std::int32_t> DemSolver::contacts_per_particle() const {
+  std::vector<std::int32_t> c(p_.size(), 0);
+  for (std::size_t k = 0; k < hist_.size(); ++k)
+    if (hist_[k].active)
+      ++c[static_cast<std::size_t>(nl_.pi[k])], ++c[static_cast<std::size_t>(nl_.pj[k])];
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    for (int w = 0; w < p_.n_walls; ++w)
+      c[i] += p_.wall_hist[i * static_cast<std::size_t>(p_.n_walls) + static_cast<std::size_t>(w)]
+                  .active;
+  return c;
+}
+
+std::vector<std::int32_t> DemSolver::aggregate_labels() const {
+  // Union-find with path halving and union by smaller root id (physics.md §7).
+  const std::size_t n = p_.size();
+  std::vector<std::int32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](std::int32_t a) {
+    while (parent[static_cast<std::size_t>(a)] != a) {
+      parent[static_cast<std::size_t>(a)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+      a = parent[static_cast<std::size_t>(a)];
+    }
+    return a;
+  };
+  for (std::size_t k = 0; k < hist_.size(); ++k) {
+    if (!hist_[k].active) continue;
+    std::int32_t a = find(nl_.pi[k]), b = find(nl_.pj[k]);
+    if (a == b) continue;
+    if (p_.id[static_cast<std::size_t>(b)] < p_.id[static_cast<std::size_t>(a)]) std::swap(a, b);
+    parent[static_cast<std::size_t>(b)] = a;
+  }
+  std::vector<std::int32_t> label(n);
+  for (std::size_t i = 0; i < n; ++i)
+    label[i] = static_cast<std::int32_t>(
+        p_.id[static_cast<std::size_t>(find(static_cast<std::int32_t>(i)))]);
+  return label;
+}
+
+DemSolver::PairProbe DemSolver::probe_pair(std::int64_t id_a, std::int64_t id_b) const {
+  PairProbe pr;
+  const std::uint64_t key = pair_key(id_a, id_b);
+  for (std::size_t k = 0; k < key_.size(); ++k) {
+    if (key_[k] != key) continue;
+    const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
+    const V3 s = nl_.shift[nl_.shift_code[k]];
+    V3 d{p_.x[j] + s.x - p_.x[i], p_.y[j] + s.y - p_.y[i], p_.z[j] + s.z - p_.z[i]};
+    const Real dist = norm(d);
+    V3 F = touch_[k] ? pf_[k].F : V3{};    // on the first particle
+    if (p_.id[i] != id_a) F = -F, d = -d;  // now: force on a, d from a to b
+    const V3 nn = (1.0 / dist) * d;
+    pr.listed = true;
+    pr.active = hist_[k].active;
+    pr.delta = p_.r[i] + p_.r[j] - dist;
+    pr.F_n = -dot(F, nn);
+    pr.F_t = norm(F + pr.F_n * nn);
+    pr.a = hist_[k].a;
+    return pr;
+  }
+  return pr;
+}
+
+Real DemSolver::max_overlap_ratio() const {
+  Real worst = 0;
+  for (std::size_t k = 0; k < hist_.size(); ++k) {
+    if (!hist_[k].active) continue;
+    const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
+    const V3 s = nl_.shift[nl_.shift_code[k]];
+    const V3 d{p_.x[j] + s.x - p_.x[i], p_.y[j] + s.y - p_.y[i], p_.z[j] + s.z - p_.z[i]};
+    const Real delta = p_.r[i] + p_.r[j] - norm(d);
+    worst = std::max(worst, delta / std::min(p_.r[i], p_.r[j]));
+  }
+  return worst;
+}
+
+std::size_t DemSolver::memory_bytes() const {
+  return p_.size() * p_.bytes_per_particle() +
+         pc_.size() *
+             (sizeof(PairConst) + sizeof(ContactHistory) + sizeof(PairForce) + 8 + 1 + 9 + 4);
+}
+
+}  // namespace lbdem::dem

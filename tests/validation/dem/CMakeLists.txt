@@ -1,0 +1,7 @@
+# tests for validation/dem (added by the module owner)
+lbdem_add_test(test_dem_two_body SOURCES test_dem_two_body.cpp LIBS lbdem_dem lbdem_scene
+               LABEL validation TIMEOUT 300)
+target_compile_definitions(test_dem_two_body PRIVATE LBDEM_INPUTS_DIR="${PROJECT_SOURCE_DIR}/inputs")
+lbdem_add_test(test_dem_box SOURCES test_dem_box.cpp LIBS lbdem_dem lbdem_scene
+               LABEL validation TIMEOUT 600)
+target_compile_definitions(test_dem_box PRIVATE LBDEM_INPUTS_DIR="${PROJECT_SOURCE_DIR}/inputs")
