@@ -1,0 +1,80 @@
+// FluidSolver<L, T>: the lattice Boltzmann solver on a box of nodes (lattice units).
+//
+// Storage: structure of arrays, two lattices (A/B), each population a padded array with one
+// ghost layer; rows are 32-byte aligned so the fused pull stream–collide sweep writes with
+// non-temporal stores (no write-allocate traffic). Populations are stored as f_i − w_i
+// (so that single precision keeps its digits at u ~ 1e-3).
+//
+// A step: sweep (pull from A, collide, write B; branch-free over every node of the box) →
+// non-equilibrium-extrapolation inlet/outlet nodes (post-pass on B) → swap → fill the ghost
+// and solid slots that fluid nodes will pull next (periodic copies, bounce-back, Bouzidi) from
+// precomputed link lists (physics.md §2.5). The bulk kernel never branches on boundaries.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "lbdem/core/real.hpp"
+
+namespace lbdem::fluid {
+
+/// Everything the solver needs, in lattice units (Δx = Δt = ρ0 = 1).
+struct SolverSetup {
+  std::array<int, 3> n{1, 1, 1};  ///< nodes per axis (z = 1 in 2D)
+  std::array<bool, 3> periodic{false, false, false};
+  /// Solid nodes inside the box (size n0·n1·n2, x fastest); empty: none. Nodes beyond the box
+  /// on a non-periodic axis are walls (halfway bounce-back) unless the x ends are open.
+  std::vector<std::uint8_t> solid;
+  /// q ∈ (0, 1] of the cut link from fluid node (i,j,k) along direction dir (Bouzidi);
+  /// empty: halfway bounce-back (q = 1/2) everywhere.
+  std::function<double(int, int, int, int)> wall_q;
+  bool bgk = false;
+  double tau = 0.8;                  ///< τ (BGK) or τ⁺ (TRT)
+  double magic = 3.0 / 16;           ///< TRT Λ
+  std::array<double, 3> G{0, 0, 0};  ///< body acceleration (force density / ρ)
+  bool force = false;                ///< Guo forcing on (G ≠ 0)
+  /// Porous (Guo–Zhao) fields per node, same layout as `solid`; empty: plain kernel.
+  std::vector<double> eps, lin, quad;
+  /// Open x ends: velocity inlet at i = 0 and pressure outlet at i = n0−1 (NEQ extrapolation).
+  bool open_x = false;
+  std::vector<std::array<double, 3>> inlet_u;  ///< per (j,k) of the inlet layer, j fastest
+  double rho_out = 1;
+  bool nontemporal = true;  ///< streaming stores in the sweep (when compiled with AVX)
+};
+
+/// Type-erased interface so the module and the bench can hold any instantiation.
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  /// Set the state to equilibrium with ρ, u given per node by init(i, j, k, rho, u).
+  virtual void initialize(const std::function<void(int, int, int, double&, double*)>& init) = 0;
+  virtual void step() = 0;
+  virtual const SolverSetup& setup() const = 0;
+  virtual bool fluid(int i, int j, int k) const = 0;
+  /// Density and velocity at every node of the box (x fastest; u has 3 per node), as the next
+  /// collision will see them; solid nodes get ρ = 1, u = 0.
+  virtual void macroscopic(std::vector<double>& rho, std::vector<double>& u) const = 0;
+  /// Σ ρ over fluid nodes (fixed summation order).
+  virtual double mass() const = 0;
+  /// Number of fluid nodes.
+  virtual Index fluid_nodes() const = 0;
+  virtual double memory_bytes() const = 0;
+  /// Watchdog scan of the current state (post-collision ρ and j/ρ), first bad node in
+  /// fixed (x-fastest) order: NaN/Inf, |ρ − 1| > rho_bound or |u| > u_bound.
+  struct Health {
+    bool ok = true;
+    int i = 0, j = 0, k = 0;
+    double rho = 1, u = 0;
+  };
+  virtual Health health(double rho_bound, double u_bound) const = 0;
+  /// A bitwise fingerprint of the populations (FNV-1a over fluid nodes) for determinism tests.
+  virtual std::uint64_t fingerprint() const = 0;
+};
+
+/// Build the solver for lattice L with populations stored as T (double or float).
+template <class L, class T>
+std::unique_ptr<Solver> make_solver(SolverSetup setup);
+
+}  // namespace lbdem::fluid

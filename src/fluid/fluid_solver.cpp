@@ -1,0 +1,558 @@
+// FluidSolver implementation: storage, link lists, the fused sweep and the boundary passes.
+// See include/lbdem/fluid/fluid_solver.hpp for the scheme.
+#include "lbdem/fluid/fluid_solver.hpp"
+
+#include <omp.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#include "lbdem/fluid/boundary.hpp"
+#include "lbdem/fluid/collision.hpp"
+#include "lbdem/lattice/d2q9.hpp"
+#include "lbdem/lattice/d3q19.hpp"
+#ifdef __AVX__
+#include <immintrin.h>
+#endif
+
+namespace lbdem::fluid {
+namespace {
+
+/// 2 MiB-aligned buffer (transparent huge pages: 38 streams need few TLB entries).
+template <class T>
+class AlignedBuffer {
+ public:
+  explicit AlignedBuffer(std::size_t n) : n_(n) {
+    constexpr std::size_t kAlign = std::size_t(2) << 20;
+    const std::size_t bytes = ((n * sizeof(T) + kAlign - 1) / kAlign) * kAlign;
+    p_ = static_cast<T*>(std::aligned_alloc(kAlign, bytes));
+    if (!p_) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    madvise(p_, bytes, MADV_HUGEPAGE);
+#endif
+  }
+  ~AlignedBuffer() {
+    std::free(p_);
+  }
+  AlignedBuffer(const AlignedBuffer&) = delete;
+  AlignedBuffer& operator=(const AlignedBuffer&) = delete;
+  T* data() const {
+    return p_;
+  }
+  std::size_t size() const {
+    return n_;
+  }
+
+ private:
+  T* p_ = nullptr;
+  std::size_t n_ = 0;
+};
+
+inline Index round_up(Index v, Index m) {
+  return (v + m - 1) / m * m;
+}
+
+template <class L, class T>
+class SolverImpl final : public Solver {
+  static constexpr int Q = L::Q;
+  static constexpr int D = L::D;
+  /// Interior x offset inside a row (ghost at XO−1): keeps x = 0 on a 64-byte (cache line,
+  /// AVX-512 vector) boundary so every W-cell group is stored with one aligned streaming store.
+  static constexpr int XO = static_cast<int>(64 / sizeof(T));
+  static constexpr int kChunk = 64;  ///< cells per row chunk (row buffer stays in L1)
+
+ public:
+  explicit SolverImpl(SolverSetup s) : s_(std::move(s)) {
+    nx_ = s_.n[0];
+    ny_ = s_.n[1];
+    nz_ = D == 3 ? s_.n[2] : 1;
+    if (nx_ < 1 || ny_ < 1 || nz_ < 1) throw std::invalid_argument("solver: empty box");
+    if (s_.open_x && nx_ < 4) throw std::invalid_argument("solver: open ends need nx >= 4");
+    sx_ = round_up(nx_ + XO + 1, XO);
+    ny_p_ = ny_ + 2;
+    nz_p_ = D == 3 ? nz_ + 2 : 1;
+    sy_ = sx_ * ny_p_;
+    const Index ntot = sy_ * nz_p_;
+    // population stride: aligned, and staggered by 576 B so the Q arrays do not share
+    // cache sets / 4 KiB alias slots
+    stride_ = round_up(ntot, XO) + 9 * XO;
+    for (int i = 0; i < Q; ++i)
+      off_[i] = L::c[i][0] + sx_ * L::c[i][1] + (D == 3 ? sy_ * L::c[i][2] : 0);
+    buf_ = std::make_unique<AlignedBuffer<T>>(std::size_t(2 * Q) * std::size_t(stride_));
+    a_ = buf_->data();
+    b_ = a_ + Index(Q) * stride_;
+    // first touch with the sweep's row partition
+#pragma omp parallel for schedule(static)
+    for (Index r = 0; r < 2 * Index(Q); ++r) std::memset(a_ + r * stride_, 0, stride_ * sizeof(T));
+    porous_ = !s_.eps.empty();
+    // tiny boxes (tests): thread start-up would cost more than the sweep; results do not
+    // depend on the thread count either way
+    parallel_ = Index(nx_) * ny_ * nz_ >= 32768;
+    build_flags();
+    build_links();
+    select_sweep();
+  }
+
+  const SolverSetup& setup() const override {
+    return s_;
+  }
+  bool fluid(int i, int j, int k) const override {
+    return fluid_[box(i, j, k)] != 0;
+  }
+  Index fluid_nodes() const override {
+    return n_fluid_;
+  }
+  double memory_bytes() const override {
+    return double(buf_->size()) * sizeof(T) + double(fluid_.size()) +
+           (porous_ ? 3.0 * 8 * double(fluid_.size()) : 0.0) +
+           double(links_.size()) * sizeof(Link) + double(pdst_.size()) * 16;
+  }
+
+  void initialize(const std::function<void(int, int, int, double&, double*)>& init) override {
+    const Index nbox = Index(nx_) * ny_ * nz_;
+#pragma omp parallel for schedule(static)
+    for (Index bi = 0; bi < nbox; ++bi) {
+      const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
+      double rho = 1, u[3] = {0, 0, 0};
+      if (fluid_[bi]) init(i, j, k, rho, u);
+      double feq[Q];
+      const double inv_eps = porous_ ? 1.0 / s_.eps[bi] : 1.0;
+      equilibrium<L>(rho, u, inv_eps, feq);
+      const Index n = node(i, j, k);
+      for (int q = 0; q < Q; ++q) {
+        a_[q * stride_ + n] = T(feq[q] - L::w[q]);
+        b_[q * stride_ + n] = a_[q * stride_ + n];
+      }
+    }
+    fill_slots(a_);
+  }
+
+  void step() override {
+    (this->*sweep_)();
+    open_boundaries(b_);
+    std::swap(a_, b_);
+    fill_slots(a_);
+  }
+
+  void macroscopic(std::vector<double>& rho, std::vector<double>& u) const override {
+    switch (feature_) {
+      case Feature::kPlain:
+        macro_impl<Feature::kPlain>(rho, u);
+        break;
+      case Feature::kForce:
+        macro_impl<Feature::kForce>(rho, u);
+        break;
+      case Feature::kPorous:
+        macro_impl<Feature::kPorous>(rho, u);
+        break;
+    }
+  }
+
+  double mass() const override {
+    const Index rows = Index(ny_) * nz_;
+    std::vector<double> part(rows, 0.0);
+#pragma omp parallel for schedule(static)
+    for (Index r = 0; r < rows; ++r) {
+      const int j = int(r % ny_), k = int(r / ny_);
+      double s = 0;
+      for (int x = 0; x < nx_; ++x) {
+        if (!fluid_[r * nx_ + x]) continue;
+        const Index n = node(x, j, k);
+        double m = 0.0;  // δρ = Σ f̃_i
+        for (int q = 0; q < Q; ++q) m += double(a_[q * stride_ + n]);
+        s += m;
+      }
+      part[r] = s;
+    }
+    double total = 0;
+    for (double v : part) total += v;
+    return double(n_fluid_) + total;
+  }
+
+  Health health(double rho_bound, double u_bound) const override {
+    const Index rows = Index(ny_) * nz_;
+    std::vector<Health> first(rows);
+#pragma omp parallel for schedule(static)
+    for (Index r = 0; r < rows; ++r) {
+      const int j = int(r % ny_), k = int(r / ny_);
+      for (int x = 0; x < nx_; ++x) {
+        if (!fluid_[r * nx_ + x]) continue;
+        const Index n = node(x, j, k);
+        double f[Q], rho, jx, jy, jz;
+        for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + n]) + L::w[q];
+        moments<L>(f, rho, jx, jy, jz);
+        const double u = std::sqrt(jx * jx + jy * jy + jz * jz) / rho;
+        if (!std::isfinite(rho) || !std::isfinite(u) || std::abs(rho - 1) > rho_bound ||
+            u > u_bound) {
+          first[r] = Health{false, x, j, k, rho, u};
+          break;
+        }
+      }
+    }
+    for (const Health& h : first)
+      if (!h.ok) return h;
+    return Health{};
+  }
+
+  std::uint64_t fingerprint() const override {
+    std::uint64_t h = 1469598103934665603ull;
+    for (int k = 0; k < nz_; ++k)
+      for (int j = 0; j < ny_; ++j)
+        for (int i = 0; i < nx_; ++i) {
+          if (!fluid_[box(i, j, k)]) continue;
+          for (int q = 0; q < Q; ++q) {
+            const T v = a_[q * stride_ + node(i, j, k)];
+            unsigned char bytes[sizeof(T)];
+            std::memcpy(bytes, &v, sizeof(T));
+            for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+          }
+        }
+    return h;
+  }
+
+ private:
+  struct Link {
+    Index dst, a, b;
+    double ca, cb;
+  };
+  struct OpenNode {
+    Index node, inner;
+    std::array<double, 3> u;
+  };
+
+  Index node(int i, int j, int k) const {
+    return Index(i + XO) + sx_ * Index(j + 1) + (D == 3 ? sy_ * Index(k + 1) : 0);
+  }
+  Index box(int i, int j, int k) const {
+    return Index(i) + Index(nx_) * (j + Index(ny_) * k);
+  }
+
+  void build_flags() {
+    const Index nbox = Index(nx_) * ny_ * nz_;
+    fluid_.assign(nbox, 1);
+    if (!s_.solid.empty()) {
+      if (Index(s_.solid.size()) != nbox) throw std::invalid_argument("solver: solid size");
+      for (Index b = 0; b < nbox; ++b) fluid_[b] = s_.solid[b] ? 0 : 1;
+    }
+    n_fluid_ = 0;
+    for (auto f : fluid_) n_fluid_ += f;
+    // rows (along x) with at least one fluid node: the sweep skips all-solid rows (the pipe's
+    // corners), which is free of per-cell branches because a pipe row is all fluid or all solid
+    rows_.clear();
+    for (Index r = 0; r < Index(ny_) * nz_; ++r) {
+      bool any = false;
+      for (int x = 0; x < nx_; ++x) any = any || fluid_[r * nx_ + x];
+      if (any) rows_.push_back(int(r));
+    }
+    if (porous_ && (Index(s_.eps.size()) != nbox || Index(s_.lin.size()) != nbox ||
+                    Index(s_.quad.size()) != nbox))
+      throw std::invalid_argument("solver: porous field size");
+  }
+
+  /// Where a pulled population comes from: a fluid node (maybe through a periodic image),
+  /// a wall/solid node, or an open end.
+  enum class Source { kFluid, kImage, kWall, kOpen };
+
+  Source classify(int si, int sj, int sk, int& wi, int& wj, int& wk) const {
+    int w[3] = {si, sj, sk};
+    const int n[3] = {nx_, ny_, nz_};
+    bool image = false;
+    for (int a = 0; a < D; ++a) {
+      if (w[a] >= 0 && w[a] < n[a]) continue;
+      if (s_.periodic[a]) {
+        w[a] = (w[a] + n[a]) % n[a];
+        image = true;
+      } else {
+        if (a == 0 && s_.open_x) return Source::kOpen;
+        return Source::kWall;
+      }
+    }
+    wi = w[0];
+    wj = w[1];
+    wk = w[2];
+    if (!fluid_[box(wi, wj, wk)]) return Source::kWall;
+    return image ? Source::kImage : Source::kFluid;
+  }
+
+  void build_links() {
+    const bool any_solid = !s_.solid.empty();
+    for (int k = 0; k < nz_; ++k)
+      for (int j = 0; j < ny_; ++j)
+        for (int i = 0; i < nx_; ++i) {
+          if (!fluid_[box(i, j, k)]) continue;
+          const bool face = i == 0 || i == nx_ - 1 || j == 0 || j == ny_ - 1 ||
+                            (D == 3 && (k == 0 || k == nz_ - 1));
+          if (!face && !any_solid) continue;
+          const Index x = node(i, j, k);
+          for (int q = 1; q < Q; ++q) {
+            int wi = 0, wj = 0, wk = 0;
+            const int si = i - L::c[q][0], sj = j - L::c[q][1], sk = k - L::c[q][2];
+            const Source src = classify(si, sj, sk, wi, wj, wk);
+            const Index dst = Index(q) * stride_ + x - off_[q];
+            if (src == Source::kImage) {
+              pdst_.push_back(dst);
+              psrc_.push_back(Index(q) * stride_ + node(wi, wj, wk));
+            } else if (src == Source::kWall) {
+              // link from x along p = opp(q) into the wall: f_q(x, t+1) from Bouzidi/BB
+              const int p = L::opp[q];
+              double qw = s_.wall_q ? s_.wall_q(i, j, k, p) : 0.5;
+              Link l{dst, Index(p) * stride_ + x, Index(p) * stride_ + x, 1.0, 0.0};
+              const BouzidiCoefficients bz = bouzidi(qw);
+              if (qw != 0.5 && bz.uses_upstream) {
+                // needs f_p*(x − c_p) = f_p*(x + c_q): a fluid node
+                int bi = 0, bj = 0, bk = 0;
+                const Source s2 =
+                    classify(i + L::c[q][0], j + L::c[q][1], k + L::c[q][2], bi, bj, bk);
+                if (s2 == Source::kFluid || s2 == Source::kImage) {
+                  l.ca = bz.ca;
+                  l.b = Index(p) * stride_ + node(bi, bj, bk);
+                  l.cb = bz.cb;
+                }  // else: halfway bounce-back fallback (thin gap)
+              } else if (qw != 0.5) {
+                l.ca = bz.ca;
+                l.b = Index(q) * stride_ + x;
+                l.cb = bz.cb;
+              }
+              links_.push_back(l);
+            }
+          }
+        }
+    if (s_.open_x) {
+      for (int k = 0; k < nz_; ++k)
+        for (int j = 0; j < ny_; ++j) {
+          if (fluid_[box(0, j, k)]) {
+            const auto u = s_.inlet_u.empty() ? std::array<double, 3>{0, 0, 0}
+                                              : s_.inlet_u[std::size_t(j + ny_ * k)];
+            inlet_.push_back({node(0, j, k), node(1, j, k), u});
+          }
+          if (fluid_[box(nx_ - 1, j, k)])
+            outlet_.push_back({node(nx_ - 1, j, k), node(nx_ - 2, j, k), {0, 0, 0}});
+        }
+    }
+  }
+
+  /// Fill the ghost/solid slots that fluid nodes pull (physics.md §2.5).
+  void fill_slots(T* A) const {
+    const Index np = Index(pdst_.size()), nl = Index(links_.size());
+    const Index* pd = pdst_.data();
+    const Index* ps = psrc_.data();
+    const Link* lk = links_.data();
+#pragma omp parallel if (parallel_)
+    {
+#pragma omp for schedule(static) nowait
+      for (Index p = 0; p < np; ++p) A[pd[p]] = A[ps[p]];
+#pragma omp for schedule(static)
+      for (Index l = 0; l < nl; ++l) {
+        const Link& k = lk[l];
+        // f̃ = f − w is linear with ca + cb = 1 and equal weights, so it mixes like f
+        A[k.dst] = T(k.ca * double(A[k.a]) + k.cb * double(A[k.b]));
+      }
+    }
+  }
+
+  /// Non-equilibrium extrapolation [GZS02b] on the open ends, post-collision form:
+  /// f*(x_b) = f^eq(ρ_b, u_b) + [f* − f^eq](x_b + n).
+  void open_boundaries(T* B) const {
+    if (!s_.open_x) return;
+    const Index ni = Index(inlet_.size()), no = Index(outlet_.size());
+#pragma omp parallel for schedule(static) if (parallel_)
+    for (Index t = 0; t < ni + no; ++t) {
+      const bool in = t < ni;
+      const OpenNode& o = in ? inlet_[t] : outlet_[t - ni];
+      double f1[Q], fb[Q];
+      for (int q = 0; q < Q; ++q) f1[q] = double(B[q * stride_ + o.inner]) + L::w[q];
+      neq_extrapolation<L>(f1, s_.G.data(), in, o.u.data(), s_.rho_out, fb);
+      for (int q = 0; q < Q; ++q) B[q * stride_ + o.node] = T(fb[q] - L::w[q]);
+    }
+  }
+
+  /// One SIMD group (V = simd::VecD, W cells) or one cell (V = double) at offset x of a chunk.
+  template <class Coll, Feature kF, bool kNT, class V>
+  static inline __attribute__((always_inline)) void cell_group(const T* const* s, T* const* d,
+                                                               int x, const Coll& coll,
+                                                               const double* g, const double* eps,
+                                                               const double* lin,
+                                                               const double* quad) {
+    V f[Q], fo[Q];
+    static_for<Q>([&](auto ic) {
+      constexpr int q = decltype(ic)::value;
+      f[q] = simd::load<V>(s[q] + x);
+    });
+    PorousCell<V> p;
+    if constexpr (kF == Feature::kPorous) {
+      p.eps = simd::load<V>(eps + x);
+      p.lin = simd::load<V>(lin + x);
+      p.quad = simd::load<V>(quad + x);
+    }
+    collide<L, Coll, kF>(f, fo, coll, g, p);
+    static_for<Q>([&](auto ic) {
+      constexpr int q = decltype(ic)::value;
+      if constexpr (kNT && !std::is_same_v<V, double>)
+        simd::stream(d[q] + x, fo[q]);
+      else
+        simd::store(d[q] + x, fo[q]);
+    });
+  }
+
+  /// The branch-free inner loop over one row chunk: W cells at a time with explicit SIMD
+  /// (GCC vector extensions), then a scalar tail.
+  template <class Coll, Feature kF, bool kNT>
+  __attribute__((flatten)) static void chunk_kernel(const T* const* src, T* const* dst, int n,
+                                                    const Coll coll, const double* G,
+                                                    const double* eps, const double* lin,
+                                                    const double* quad) {
+    constexpr int W = simd::kWidth;
+    int x = 0;
+    for (; x + W <= n; x += W)
+      cell_group<Coll, kF, kNT, simd::VecD>(src, dst, x, coll, G, eps, lin, quad);
+    for (; x < n; ++x) cell_group<Coll, kF, kNT, double>(src, dst, x, coll, G, eps, lin, quad);
+  }
+
+  template <class Coll, Feature kF, bool kNT>
+  void sweep_impl() {
+    const T* __restrict A = a_;
+    T* __restrict B = b_;
+    const Index rows = Index(rows_.size());
+    const int* row_list = rows_.data();
+    const double G[3] = {s_.G[0], s_.G[1], s_.G[2]};
+    const Coll coll = coll_of<Coll>();
+    const double* eps = s_.eps.data();
+    const double* lin = s_.lin.data();
+    const double* quad = s_.quad.data();
+#pragma omp parallel if (parallel_)
+    {
+#pragma omp for schedule(static)
+      for (Index t = 0; t < rows; ++t) {
+        const Index r = row_list[t];
+        const int j = int(r % ny_), k = int(r / ny_);
+        const Index base = node(0, j, k);
+        for (int x0 = 0; x0 < nx_; x0 += kChunk) {
+          const int n = std::min(kChunk, nx_ - x0);
+          const T* src[Q];
+          T* dst[Q];
+          for (int q = 0; q < Q; ++q) {
+            src[q] = A + q * stride_ + base + x0 - off_[q];
+            dst[q] = B + q * stride_ + base + x0;
+          }
+          chunk_kernel<Coll, kF, kNT>(src, dst, n, coll, G, eps + r * nx_ + x0, lin + r * nx_ + x0,
+                                      quad + r * nx_ + x0);
+        }
+      }
+#ifdef __AVX__
+      if constexpr (kNT) _mm_sfence();
+#endif
+    }
+  }
+
+  template <Feature kF>
+  void macro_impl(std::vector<double>& rho, std::vector<double>& u) const {
+    const Index nbox = Index(nx_) * ny_ * nz_;
+    rho.assign(nbox, 1.0);
+    u.assign(3 * nbox, 0.0);
+    const double G[3] = {s_.G[0], s_.G[1], s_.G[2]};
+#pragma omp parallel for schedule(static)
+    for (Index bi = 0; bi < nbox; ++bi) {
+      if (!fluid_[bi]) continue;
+      const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
+      const Index n = node(i, j, k);
+      double f[Q], a[3], drho;
+      for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + n - off_[q]]);
+      PorousCell<double> p;
+      if constexpr (kF == Feature::kPorous) p = {s_.eps[bi], s_.lin[bi], s_.quad[bi]};
+      cell_velocity<L, kF>(f, G, p, drho, rho[bi], &u[3 * bi], a);
+    }
+    // open-end nodes: their own post-collision moments (Σ c f* = ρu + ρG/2)
+    for (const auto* list : {&inlet_, &outlet_})
+      for (const OpenNode& o : *list) {
+        double f[Q], r, j[3];
+        for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + o.node]) + L::w[q];
+        moments<L>(f, r, j[0], j[1], j[2]);
+        // node index → box index
+        const Index rel = o.node - node(0, 0, 0);
+        const Index kk = D == 3 ? rel / sy_ : 0;
+        const Index jj = (rel - kk * sy_) / sx_;
+        const Index ii = rel - kk * sy_ - jj * sx_;
+        const Index bi = box(int(ii), int(jj), int(kk));
+        rho[bi] = r;
+        for (int a = 0; a < D; ++a) u[3 * bi + a] = j[a] / r - 0.5 * G[a];
+      }
+  }
+
+  template <class Coll>
+  Coll coll_of() const {
+    if constexpr (std::is_same_v<Coll, Bgk>)
+      return bgk_;
+    else
+      return trt_;
+  }
+
+  template <class Coll, Feature kF>
+  void select_nt() {
+    if (s_.nontemporal)
+      sweep_ = &SolverImpl::sweep_impl<Coll, kF, true>;
+    else
+      sweep_ = &SolverImpl::sweep_impl<Coll, kF, false>;
+  }
+  template <class Coll>
+  void select_feature() {
+    switch (feature_) {
+      case Feature::kPlain:
+        select_nt<Coll, Feature::kPlain>();
+        break;
+      case Feature::kForce:
+        select_nt<Coll, Feature::kForce>();
+        break;
+      case Feature::kPorous:
+        select_nt<Coll, Feature::kPorous>();
+        break;
+    }
+  }
+  void select_sweep() {
+    feature_ = porous_ ? Feature::kPorous : s_.force ? Feature::kForce : Feature::kPlain;
+    bgk_ = Bgk{1.0 / s_.tau};
+    trt_ = Trt::from_tau_magic(s_.tau, s_.magic);
+    if (s_.bgk)
+      select_feature<Bgk>();
+    else
+      select_feature<Trt>();
+  }
+
+  SolverSetup s_;
+  int nx_ = 1, ny_ = 1, nz_ = 1;
+  Index sx_ = 0, sy_ = 0, ny_p_ = 0, nz_p_ = 0, stride_ = 0;
+  std::array<Index, Q> off_{};
+  std::unique_ptr<AlignedBuffer<T>> buf_;
+  T* a_ = nullptr;  ///< current state: post-collision populations, pull slots filled
+  T* b_ = nullptr;  ///< next state
+  bool porous_ = false;
+  bool parallel_ = true;
+  Feature feature_ = Feature::kPlain;
+  Bgk bgk_;
+  Trt trt_;
+  std::vector<std::uint8_t> fluid_;
+  std::vector<int> rows_;  ///< rows (j + ny·k) the sweep updates
+  Index n_fluid_ = 0;
+  std::vector<Index> pdst_, psrc_;
+  std::vector<Link> links_;
+  std::vector<OpenNode> inlet_, outlet_;
+  using SweepFn = void (SolverImpl::*)();
+  SweepFn sweep_ = nullptr;
+};
+
+}  // namespace
+
+template <class L, class T>
+std::unique_ptr<Solver> make_solver(SolverSetup setup) {
+  return std::make_unique<SolverImpl<L, T>>(std::move(setup));
+}
+
+template std::unique_ptr<Solver> make_solver<lattice::D2Q9, double>(SolverSetup);
+template std::unique_ptr<Solver> make_solver<lattice::D3Q19, double>(SolverSetup);
+template std::unique_ptr<Solver> make_solver<lattice::D2Q9, float>(SolverSetup);
+template std::unique_ptr<Solver> make_solver<lattice::D3Q19, float>(SolverSetup);
+
+}  // namespace lbdem::fluid
