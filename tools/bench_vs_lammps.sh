@@ -8,7 +8,7 @@
 # Usage: tools/bench_vs_lammps.sh [REPEATS] [SYSTEMS]
 #   REPEATS  repeats per code and system (default 3)
 #   SYSTEMS  space-separated n:phi:steps triples (default "22:0.05:2000 22:0.3:2000 46:0.05:300 46:0.3:300")
-# Env: LBDEM (path of the lbdem binary; default: first build/*/lbdem), LAMMPS_INPUT, SEED.
+# Env: LBDEM (path of the lbdem binary; default: build/release/lbdem), LAMMPS_INPUT, SEED.
 # Output: one line per run, then per system:
 #   ratio N=<n³> fraction=<phi> lbdem/lammps=<ratio>  (lbdem=<rate> lammps=<rate> particle-steps/s)
 set -euo pipefail
@@ -17,7 +17,7 @@ repeats="${1:-3}"
 systems="${2:-22:0.05:2000 22:0.3:2000 46:0.05:300 46:0.3:300}"
 input="${LAMMPS_INPUT:-$here/../shared/bench/lammps/in.bench_jkr}"
 [[ -f "$input" ]] || input=/work/shared/bench/lammps/in.bench_jkr
-lbdem="${LBDEM:-$(ls "$here"/build/*/lbdem 2>/dev/null | head -1)}"
+lbdem="${LBDEM:-$here/build/release/lbdem}"
 seed="${SEED:-12345}"
 command -v lmp >/dev/null || { echo "lmp not found (Debian package lammps)"; exit 1; }
 [[ -x "$lbdem" ]] || { echo "lbdem binary not found; set LBDEM=path"; exit 1; }

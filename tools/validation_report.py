@@ -78,9 +78,10 @@ def run_ctest(build):
 
 
 def run_series(s, lbdem, outdir):
-    cmd = [sys.executable, str(ROOT / "tools/convergence.py"), str(ROOT / s["deck"]),
-           "--key", s["key"], "--values", *s["values"], "--lbdem", str(lbdem),
-           "--out", str(outdir), "--title", s["caption"], "--scaling", s["scaling"]]
+    rel = lambda p: os.path.relpath(p, ROOT)  # noqa: E731 - paths in the docs stay relative
+    cmd = [sys.executable, "tools/convergence.py", s["deck"],
+           "--key", s["key"], "--values", *s["values"], "--lbdem", rel(lbdem),
+           "--out", rel(outdir), "--title", s["caption"], "--scaling", s["scaling"]]
     for kv in s["sets"]:
         cmd += ["--set", kv]
     if s.get("metric"):
@@ -88,7 +89,7 @@ def run_series(s, lbdem, outdir):
     if s.get("columns"):
         cmd += ["--columns", *s["columns"], "--x-column", s["columns"][0]]
     print("+", " ".join(cmd), flush=True)
-    subprocess.run(cmd, check=True)
+    subprocess.run(cmd, check=True, cwd=ROOT)
     return " ".join(["tools/convergence.py", s["deck"], "--key", s["key"], "--values",
                      *s["values"], "--scaling", s["scaling"]]
                     + [f"--set {kv}" for kv in s["sets"]]

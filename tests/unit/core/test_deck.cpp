@@ -90,22 +90,23 @@ TEST(Deck, ChoicesAndLengths) {
   EXPECT_NE(error_of("[simulation]\ndimension = 2\n[fluid]\ncollision = \"mrt\"\n")
                 .find("not one of: bgk, trt"),
             std::string::npos);
-  EXPECT_NE(error_of("[simulation]\ndimension = 2\n[fluid]\nbody_force = [1.0]\n")
-                .find("1 elements"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("[simulation]\ndimension = 2\n[fluid]\nbody_force = [1.0]\n").find("1 elements"),
+      std::string::npos);
 }
 
 TEST(Deck, SetOverridesAndIsReportedAsSet) {
   const Schema schema = test_schema();
-  const Deck d = Deck::from_string("[simulation]\ndimension = 2\n[fluid]\ntau = 0.7\n", schema,
-                                   {"fluid.tau=0.9", "fluid.collision=bgk", "simulation.dimension=3"});
+  const Deck d =
+      Deck::from_string("[simulation]\ndimension = 2\n[fluid]\ntau = 0.7\n", schema,
+                        {"fluid.tau=0.9", "fluid.collision=bgk", "simulation.dimension=3"});
   EXPECT_DOUBLE_EQ(d.real("fluid.tau"), 0.9);
   EXPECT_EQ(d.string("fluid.collision"), "bgk");  // bare word taken as a string
   EXPECT_EQ(d.integer("simulation.dimension"), 3);
   EXPECT_EQ(d.where("fluid.tau"), "--set");
   // --set can switch a module on by creating its table.
-  const Deck d2 = Deck::from_string("[simulation]\ndimension = 2\n", schema,
-                                    {"particles.diameter=1e-5"});
+  const Deck d2 =
+      Deck::from_string("[simulation]\ndimension = 2\n", schema, {"particles.diameter=1e-5"});
   EXPECT_TRUE(d2.has("particles"));
   EXPECT_NE(error_of("[simulation]\ndimension = 2\n", {"fluid.tau=0.2"}).find("--set"),
             std::string::npos);
