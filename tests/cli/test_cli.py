@@ -175,6 +175,24 @@ def dem_deck_runs_and_writes_particles(out):
 
 
 @case
+def bench_quick_prints_json_fields(out):
+    fields = {"fluid": ["lattice", "cells", "threads", "mlups", "bandwidth_gbs", "roofline_mlups",
+                        "fraction"],
+              "dem": ["n", "fraction", "threads", "particle_steps_per_s"]}
+    for what, need in fields.items():
+        p = lbdem("bench", what, "--quick", "--json", expect=0)
+        rows = [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
+        check(rows, f"bench {what} printed no JSON lines:\n{p.stdout[-1000:]}")
+        for r in rows:
+            missing = [f for f in need if f not in r]
+            check(not missing, f"bench {what}: fields {missing} missing in {r}")
+            if what == "fluid" and "mlups" in r:
+                check(r["mlups"] > 0, r)
+            if what == "dem":
+                check(r["particle_steps_per_s"] > 0, r)
+
+
+@case
 def keys_reference_lists_every_module(out):
     p = lbdem("keys", expect=0)
     for t in ("[simulation]", "[geometry]", "[fluid]", "[particles]", "[output]"):
