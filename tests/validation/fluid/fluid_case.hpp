@@ -107,6 +107,14 @@ inline CaseResult run(const std::string& deck_file, const std::vector<std::strin
 }
 
 /// Least-squares slope of log(err) against log(h) (h = 1/N).
+/// Overrides for a periodic plane channel with n nodes across and eight along x (one SIMD
+/// group: the flow is uniform in x), on top of `extra`.
+inline std::vector<std::string> channel(int n, std::vector<std::string> extra = {}) {
+  extra.push_back(fmt::format("geometry.cells_across={}", n));
+  extra.push_back(fmt::format("geometry.length={}", 8 * 0.25e-3 / n));
+  return extra;
+}
+
 inline double observed_order(const std::vector<double>& n, const std::vector<double>& err) {
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   const double k = double(n.size());

@@ -8,13 +8,6 @@
 namespace lbdem::fluid::testing {
 namespace {
 
-std::vector<std::string> channel(int n, std::vector<std::string> extra = {}) {
-  // eight cells (one SIMD group) along the periodic x axis: the flow is uniform in x
-  extra.push_back(fmt::format("geometry.cells_across={}", n));
-  extra.push_back(fmt::format("geometry.length={}", 8 * 0.25e-3 / n));
-  return extra;
-}
-
 TEST(FluidValidation, PoiseuilleTrtExact) {
   for (double tau : {0.6, 0.8, 1.5}) {
     const auto r = run("poiseuille_2d.toml", channel(8, {fmt::format("fluid.tau={}", tau)}),

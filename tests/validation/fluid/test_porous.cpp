@@ -7,12 +7,6 @@
 namespace lbdem::fluid::testing {
 namespace {
 
-std::vector<std::string> channel(int n, std::vector<std::string> extra = {}) {
-  extra.push_back(fmt::format("geometry.cells_across={}", n));
-  extra.push_back(fmt::format("geometry.length={}", 8 * 0.25e-3 / n));
-  return extra;
-}
-
 TEST(FluidValidation, BrinkmanChannel) {
   // Stokes-like (Da = 1e-2, the deck) and Darcy-like (Da = 1e-4) regimes
   for (double K : {6.25e-10, 6.25e-12}) {
