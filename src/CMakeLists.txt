@@ -1,6 +1,7 @@
 # One static library per folder; the binary links only the modules that are switched on.
 add_library(lbdem_core STATIC
   core/bandwidth.cpp
+  scene/common_keys.cpp
   scene/deck.cpp
   scene/geometry.cpp)
 target_link_libraries(lbdem_core PUBLIC lbdem_options tomlplusplus::tomlplusplus)

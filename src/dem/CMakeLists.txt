@@ -8,4 +8,3 @@ add_library(lbdem_dem STATIC
   particle_store.cpp
   time_step.cpp)
 target_link_libraries(lbdem_dem PUBLIC lbdem_core lbdem_io)
-target_link_libraries(lbdem_dem PUBLIC lbdem_scene)  # bench builds its system from a deck (full_schema)

@@ -12,9 +12,9 @@
 
 #include "lbdem/dem/dem_module.hpp"
 #include "lbdem/dem/particle_module.hpp"
+#include "lbdem/scene/common_keys.hpp"
 #include "lbdem/scene/deck.hpp"
 #include "lbdem/scene/geometry.hpp"
-#include "lbdem/scene/simulation.hpp"
 
 namespace lbdem::dem {
 
@@ -91,14 +91,18 @@ int run_bench(const BenchOptions& o) {
   if (!o.json)
     fmt::print("{:>8} {:>9} {:>7} {:>7} {:>9} {:>10} {:>9} {:>13}\n", "N", "fraction", "threads",
                "steps", "wall_s", "contacts", "rebuilds", "part-steps/s");
+  // The particle module's own schema: a benchmark does not need (or link) the other modules.
+  scene::Schema schema;
+  scene::declare_common_keys(schema);
+  declare_keys(schema);
   for (int n : sizes)
     for (double phi : fractions)
       for (int th : o.threads) {
         const long N = static_cast<long>(n) * n * n;
         long steps = st ? std::atol(st) : (o.quick ? 200 : std::max(200L, 20000000L / N));
         omp_set_num_threads(th);
-        const auto deck = scene::Deck::from_string(bench_deck(n, phi, steps, 1),
-                                                   scene::full_schema(), {}, "bench_dem");
+        const auto deck =
+            scene::Deck::from_string(bench_deck(n, phi, steps, 1), schema, {}, "bench_dem");
         auto mod = make_module(deck, scene::geometry_from_deck(deck));
         auto* pm = dynamic_cast<ParticleModule*>(mod.get());
         mod->initialize();

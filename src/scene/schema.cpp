@@ -1,5 +1,6 @@
-// The one place that assembles every deck key: common tables here, modules declare theirs.
-#include "lbdem/scene/geometry.hpp"
+// The one place that assembles every deck key: the common tables (common_keys.cpp) and those
+// of each module compiled in.
+#include "lbdem/scene/common_keys.hpp"
 #include "lbdem/scene/simulation.hpp"
 #if LBDEM_WITH_FLUID
 #include "lbdem/fluid/fluid_module.hpp"
@@ -12,41 +13,9 @@ namespace lbdem::scene {
 
 namespace {
 
-void declare_common_keys(Schema& s) {
-  s.table("simulation", "What to simulate and for how long.", false);
-  s.integer("simulation.dimension", "-",
-            "2 → D2Q9 fluid, particles move in the plane; 3 → D3Q19, spheres in 3D")
-      .required()
-      .range(2, 3);
-  s.real("simulation.end_time", "s", "simulated time to reach (give this or steps)").above(0);
-  s.integer("simulation.steps", "-",
-            "number of steps of the coarsest module (fluid step when a fluid is present)")
-      .at_least(1);
-  s.integer("simulation.watchdog_every", "-", "steps between checks for NaN/Inf and runaway values")
-      .fallback(100LL)
-      .at_least(1);
-  s.integer("simulation.seed", "-", "seed of the counter-based random streams")
-      .fallback(1LL)
-      .at_least(0);
-
-  s.table("output", "What is written, and how often. Output goes to --out (default out/<deck>).",
-          false);
-  s.real("output.every", "s", "simulated time between VTK frames")
-      .above(0)
-      .derived_default("end / 10");
-  s.integer("output.frames", "-", "number of VTK frames over the run (instead of every); 0: none")
-      .at_least(0);
-  s.real("output.series_every", "s", "simulated time between rows of series.csv")
-      .above(0)
-      .derived_default("end / 100");
-  s.boolean("output.vtk", "write VTK frames (fluid_*.vti, particles_*.vtp, run.pvd)")
-      .fallback(true);
-}
-
 Schema build_schema() {
   Schema s;
   declare_common_keys(s);
-  declare_geometry_keys(s);
 #if LBDEM_WITH_FLUID
   fluid::declare_keys(s);
 #endif
