@@ -377,6 +377,26 @@ class SolverImpl final : public Solver {
                                                                const double* g, const double* eps,
                                                                const double* lin,
                                                                const double* quad) {
+    if constexpr (std::is_same_v<Coll, Trt>) {
+      PorousCell<V> p;
+      if constexpr (kF == Feature::kPorous) {
+        p.eps = simd::load<V>(eps + x);
+        p.lin = simd::load<V>(lin + x);
+        p.quad = simd::load<V>(quad + x);
+      }
+      auto ld = [&](auto qc) __attribute__((always_inline)) {
+        return simd::load<V>(s[decltype(qc)::value] + x);
+      };
+      auto st = [&](auto qc, V v) __attribute__((always_inline)) {
+        constexpr int q = decltype(qc)::value;
+        if constexpr (kNT && !std::is_same_v<V, double>)
+          simd::stream(d[q] + x, v);
+        else
+          simd::store(d[q] + x, v);
+      };
+      collide_trt_pairs<L, kF, V>(ld, st, coll, g, p);
+      return;
+    }
     V f[Q], fo[Q];
     static_for<Q>([&](auto ic) {
       constexpr int q = decltype(ic)::value;
@@ -406,10 +426,19 @@ class SolverImpl final : public Solver {
                                                     const double* eps, const double* lin,
                                                     const double* quad) {
     constexpr int W = simd::kWidth;
+    // local copy: the streaming stores could alias G[] (and the pointer arrays), which would
+    // force the compiler to reload and re-derive the force terms in every iteration
+    const double g[3] = {G[0], G[1], G[2]};
+    const T* s[Q];
+    T* d[Q];
+    for (int q = 0; q < Q; ++q) {
+      s[q] = src[q];
+      d[q] = dst[q];
+    }
     int x = 0;
     for (; x + W <= n; x += W)
-      cell_group<Coll, kF, kNT, simd::VecD>(src, dst, x, coll, G, eps, lin, quad);
-    for (; x < n; ++x) cell_group<Coll, kF, kNT, double>(src, dst, x, coll, G, eps, lin, quad);
+      cell_group<Coll, kF, kNT, simd::VecD>(s, d, x, coll, g, eps, lin, quad);
+    for (; x < n; ++x) cell_group<Coll, kF, kNT, double>(s, d, x, coll, g, eps, lin, quad);
   }
 
   template <class Coll, Feature kF, bool kNT>

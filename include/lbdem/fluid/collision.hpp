@@ -36,11 +36,10 @@ struct PorousCell {
 /// half-force-shifted velocity (Guo) or the Guo–Zhao implicit one; a is the total acceleration
 /// acting (force density ρa); drho = ρ − 1.
 template <class L, Feature kF, class V>
-inline __attribute__((always_inline)) void cell_velocity(const V* ft, const double* G,
-                                                         const PorousCell<V>& p, V& drho, V& rho,
-                                                         V* u, V* a) {
-  V jx, jy, jz;
-  moments_shifted<L>(ft, drho, jx, jy, jz);
+inline __attribute__((always_inline)) void velocity_from_moments(V drho, V jx, V jy, V jz,
+                                                                 const double* G,
+                                                                 const PorousCell<V>& p, V& rho,
+                                                                 V* u, V* a) {
   rho = 1.0 + drho;
   const V inv_rho = 1.0 / rho;
   if constexpr (kF == Feature::kPorous) {
@@ -74,6 +73,15 @@ inline __attribute__((always_inline)) void cell_velocity(const V* ft, const doub
     if constexpr (L::D == 3) u[2] = jz * inv_rho;
     a[0] = a[1] = a[2] = V{};
   }
+}
+
+template <class L, Feature kF, class V>
+inline __attribute__((always_inline)) void cell_velocity(const V* ft, const double* G,
+                                                         const PorousCell<V>& p, V& drho, V& rho,
+                                                         V* u, V* a) {
+  V jx, jy, jz;
+  moments_shifted<L>(ft, drho, jx, jy, jz);
+  velocity_from_moments<L, kF>(drho, jx, jy, jz, G, p, rho, u, a);
 }
 
 /// One collision on shifted populations: f̃ (pre-collision) → f̃o (post-collision), f̃ = f − w.
@@ -141,6 +149,105 @@ inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll
       }
     });
   }
+}
+
+/// TRT in the pair (±) form for the fused sweep, reading populations through ld(q) and writing
+/// them through st(q, v) (q an integral_constant). Two passes keep few vectors live: the
+/// moments come from pair sums/differences f_i ± f_ī (two accumulators each: short dependency
+/// chains), and the relaxation reloads each pair (cheap L1 hits) instead of keeping all Q
+/// populations in registers. The same operator as collide<Trt>, regrouped (below): results
+/// differ from it by round-off only, in an order fixed at compile time (independent of the
+/// thread count).
+template <class L, Feature kF, class V, class Ld, class St>
+inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, const Trt& coll,
+                                                             const double* G,
+                                                             const PorousCell<V>& p) {
+  V r0 = ld(std::integral_constant<int, 0>{}), r1 = V{};
+  V jx0 = V{}, jx1 = V{}, jy0 = V{}, jy1 = V{}, jz0 = V{}, jz1 = V{};
+  int np = 0, nx = 0, ny = 0, nz = 0;
+  (void)np, (void)nx, (void)ny, (void)nz;
+  static_for<L::Q>([&](auto ic) {
+    constexpr int i = decltype(ic)::value;
+    constexpr int k = L::opp[i];
+    if constexpr (i != 0 && i < k) {
+      const V fi = ld(ic), fk = ld(std::integral_constant<int, k>{});
+      const V sum = fi + fk, dif = fi - fk;
+      // alternate accumulators by the pair's rank (compile-time pattern via counters)
+      if (np++ & 1)
+        r1 += sum;
+      else
+        r0 += sum;
+      auto acc = [&](auto comp, V& a0, V& a1, int& cnt) {
+        constexpr int c = L::c[i][decltype(comp)::value];
+        if constexpr (c != 0) {
+          const V t = c > 0 ? dif : -dif;
+          if (cnt++ & 1)
+            a1 += t;
+          else
+            a0 += t;
+        }
+      };
+      acc(std::integral_constant<int, 0>{}, jx0, jx1, nx);
+      acc(std::integral_constant<int, 1>{}, jy0, jy1, ny);
+      acc(std::integral_constant<int, 2>{}, jz0, jz1, nz);
+    }
+  });
+  const V drho = r0 + r1;
+  // compiler barrier: pass 2 reloads the populations (L1 hits) instead of keeping pass 1's
+  // Q vectors live in registers or spilled to the stack
+  asm volatile("" ::: "memory");
+  V rho, u[3], a[3];
+  velocity_from_moments<L, kF>(drho, jx0 + jx1, jy0 + jy1, jz0 + jz1, G, p, rho, u, a);
+  V inv_eps = simd::splat<V>(1.0);
+  if constexpr (kF == Feature::kPorous) inv_eps = 1.0 / p.eps;
+  constexpr bool kSrc = kF != Feature::kPlain;
+  const V usq = usq_of<L>(u[0], u[1], u[2]);
+  V au = V{};
+  if constexpr (kSrc) {
+    au = a[0] * u[0] + a[1] * u[1];
+    if constexpr (L::D == 3) au += a[2] * u[2];
+  }
+  const double op = coll.omega_p, om = coll.omega_m;
+  const double sp = 1.0 - 0.5 * op, sm = 1.0 - 0.5 * om;
+  {  // rest population: even only
+    const V f0 = ld(std::integral_constant<int, 0>{});
+    const V feq = equilibrium_shifted_i<L, 0>(drho, rho, u[0], u[1], u[2], usq, inv_eps);
+    V r = f0 - op * (f0 - feq);
+    if constexpr (kSrc)
+      r += sp * guo_source_even<L, 0>(rho, u[0], u[1], u[2], a[0], a[1], a[2], au, inv_eps);
+    st(std::integral_constant<int, 0>{}, r);
+  }
+  // Moving pairs, with the relaxation rates folded into the equilibrium and source terms
+  // (same operator, fewer operations per pair):
+  //   even  A = ω⁺ f^eq+ + (1 − ω⁺/2) S⁺ − ω⁺ (f_i + f_ī)/2
+  //           = w [ω⁺ δρ + (ρ/ε)(c·u (4.5 ω⁺ c·u + 9 (1 − ω⁺/2) c·a) − E)] − ω⁺ (f_i + f_ī)/2,
+  //           E = 1.5 ω⁺ u² + 3 (1 − ω⁺/2) a·u;
+  //   odd   B = ω⁻ f^eq− + (1 − ω⁻/2) S⁻ − ω⁻ (f_i − f_ī)/2
+  //           = 3w ρ (ω⁻ c·u + (1 − ω⁻/2) c·a) − ω⁻ (f_i − f_ī)/2;
+  //   f_i* = f_i + A + B, f_ī* = f_ī + A − B.
+  const V rie = rho * inv_eps;
+  const V d0 = op * drho;
+  V e1 = (1.5 * op) * usq;
+  if constexpr (kSrc) e1 += (3.0 * sp) * au;
+  const double hp = 0.5 * op, hm = 0.5 * om;
+  static_for<L::Q>([&](auto ic) {
+    constexpr int i = decltype(ic)::value;
+    constexpr int k = L::opp[i];
+    if constexpr (i != 0 && i < k) {
+      const V fi = ld(ic), fk = ld(std::integral_constant<int, k>{});
+      const V cu = cdot_i<L, i>(u[0], u[1], u[2]);
+      V pe = (4.5 * op) * cu, po = om * cu;
+      if constexpr (kSrc) {
+        const V ca = cdot_i<L, i>(a[0], a[1], a[2]);
+        pe += (9.0 * sp) * ca;
+        po += sm * ca;
+      }
+      const V A = L::w[i] * (d0 + rie * (cu * pe - e1)) - hp * (fi + fk);
+      const V B = (3.0 * L::w[i]) * (rho * po) - hm * (fi - fk);
+      st(ic, fi + (A + B));
+      st(std::integral_constant<int, k>{}, fk + (A - B));
+    }
+  });
 }
 
 }  // namespace lbdem::fluid
