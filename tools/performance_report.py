@@ -19,7 +19,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def bench(lbdem, what, repeats):
+def bench(lbdem, what, repeats, from_raw=False):
+    if from_raw:  # rebuild the table from the JSON lines of the last run
+        lines = (ROOT / f"docs/performance/{what}.jsonl").read_text().splitlines()
+        return [[json.loads(l)] for l in lines if l.strip()]
     runs = []
     for _ in range(repeats):
         p = subprocess.run([str(lbdem), "bench", what, "--json"], capture_output=True, text=True,
@@ -51,10 +54,11 @@ def median_rows(runs, keyf, fields):
 
 
 def fluid_table(rows):
-    lines = ["| lattice | cells | threads | MLUPS | bandwidth GB/s | roofline MLUPS | fraction |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| lattice | cells | real | threads | MLUPS | bandwidth GB/s | roofline MLUPS | fraction |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['lattice']} | {r['cells']} | {r['threads']} | {r['mlups']:.1f} | "
+        lines.append(f"| {r['lattice']} | {r['cells']} | {r.get('precision', 'double')} | "
+                     f"{r['threads']} | {r['mlups']:.1f} | "
                      f"{r['bandwidth_gbs']:.1f} | {r['roofline_mlups']:.1f} | "
                      f"{r['fraction']:.2f} |")
     return "\n".join(lines)
@@ -64,8 +68,7 @@ def dem_table(rows):
     lines = ["| N | solid fraction | threads | particle-steps/s | contacts/particle |",
              "|---|---|---|---|---|"]
     for r in rows:
-        cpp = r.get("contacts_per_particle", "")
-        cpp = f"{cpp:.2f}" if isinstance(cpp, float) else str(cpp)
+        cpp = f"{r['contacts'] / r['n']:.2f}" if "contacts" in r else ""
         lines.append(f"| {r['n']} | {r['fraction']} | {r['threads']} | "
                      f"{r['particle_steps_per_s']:.3g} | {cpp} |")
     return "\n".join(lines)
@@ -83,24 +86,26 @@ def main():
     ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
     ap.add_argument("--only", nargs="*", default=["fluid", "dem", "lammps"])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--from-raw", action="store_true",
+                    help="rebuild the fluid/dem tables from docs/performance/*.jsonl, no run")
     args = ap.parse_args()
     doc = ROOT / "docs/performance.md"
     text = doc.read_text()
     raw = ROOT / "docs/performance"
     raw.mkdir(exist_ok=True)
     if "fluid" in args.only:
-        runs = bench(args.lbdem, "fluid", args.repeats)
+        runs = bench(args.lbdem, "fluid", args.repeats, args.from_raw)
         (raw / "fluid.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run) + "\n")
-        rows = median_rows(runs, lambda r: (r["lattice"], r["cells"], r["threads"]),
+        rows = median_rows(runs, lambda r: (r["lattice"], r["cells"], r.get("precision"), r["threads"]),
                            ["mlups", "bandwidth_gbs", "roofline_mlups", "fraction"])
         text = replace_block(text, "fluid-bench",
                              f"`lbdem bench fluid --json`, median of {args.repeats} runs:\n\n"
                              + fluid_table(rows))
     if "dem" in args.only:
-        runs = bench(args.lbdem, "dem", args.repeats)
+        runs = bench(args.lbdem, "dem", args.repeats, args.from_raw)
         (raw / "dem.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run) + "\n")
         rows = median_rows(runs, lambda r: (r["n"], r["fraction"], r["threads"]),
-                           ["particle_steps_per_s", "contacts_per_particle"])
+                           ["particle_steps_per_s", "contacts"])
         text = replace_block(text, "dem-bench",
                              f"`lbdem bench dem --json`, median of {args.repeats} runs:\n\n"
                              + dem_table(rows))

@@ -111,17 +111,13 @@ def main():
     suite_md = vdir / "suite.md"
     if not args.skip_ctest:
         rows, summary, rc = run_ctest(args.build)
-        keys = []
-        for r in rows:
-            for k in r:
-                if k not in ("case", "error", "wall_s") and k not in keys:
-                    keys.append(k)
         lines = [f"`ctest -L validation -V` ({summary})", "",
-                 "| case | error | wall s | " + " | ".join(keys) + " |",
-                 "|---|---|---|" + "---|" * len(keys)]
+                 "| case | error | wall s | details |", "|---|---|---|---|"]
         for r in rows:
+            details = " ".join(f"{k}={v}" for k, v in r.items()
+                               if k not in ("case", "error", "wall_s"))
             lines.append(f"| {r.get('case','?')} | {r.get('error','')} | {r.get('wall_s','')} | "
-                         + " | ".join(r.get(k, "") for k in keys) + " |")
+                         f"{details.replace('|', '/')} |")
         suite_md.write_text("\n".join(lines) + "\n")
     series_md = []
     for s in SERIES:
@@ -136,8 +132,7 @@ def main():
         if not (out / "convergence.md").exists():
             continue
         cmdline = (out / "command.txt").read_text().strip() if (out / "command.txt").exists() else ""
-        series_md.append(f"### {s['caption']}\n\n`{cmdline}`\n\n"
-                         + (out / "convergence.md").read_text()
+        series_md.append((out / "convergence.md").read_text()
                          + f"\n![error vs run time](validation/{s['name']}/convergence.png)\n")
 
     text = [HEADER]
