@@ -84,22 +84,31 @@ inline __attribute__((always_inline)) void cell_velocity(const V* ft, const doub
   velocity_from_moments<L, kF>(drho, jx, jy, jz, G, p, rho, u, a);
 }
 
+template <class L, Feature kF, class V, class Ld, class St>
+inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, const Trt& coll,
+                                                             const double* G,
+                                                             const PorousCell<V>& p);
+
 /// One collision on shifted populations: f̃ (pre-collision) → f̃o (post-collision), f̃ = f − w.
+/// TRT is the pair form of the fused sweep (collide_trt_pairs), so there is one TRT operator.
 template <class L, class Coll, Feature kF, class V>
 inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll& coll,
                                                    const double* G, const PorousCell<V>& p) {
-  V drho, rho, u[3], a[3];
-  cell_velocity<L, kF>(f, G, p, drho, rho, u, a);
-  V inv_eps = simd::splat<V>(1.0);
-  if constexpr (kF == Feature::kPorous) inv_eps = 1.0 / p.eps;
-  constexpr bool kSrc = kF != Feature::kPlain;
-  const V usq = usq_of<L>(u[0], u[1], u[2]);
-  V au = V{};
-  if constexpr (kSrc) {
-    au = a[0] * u[0] + a[1] * u[1];
-    if constexpr (L::D == 3) au += a[2] * u[2];
-  }
-  if constexpr (std::is_same_v<Coll, Bgk>) {
+  if constexpr (!std::is_same_v<Coll, Bgk>) {
+    collide_trt_pairs<L, kF, V>([&](auto qc) { return f[decltype(qc)::value]; },
+                                [&](auto qc, V v) { fo[decltype(qc)::value] = v; }, coll, G, p);
+  } else {
+    V drho, rho, u[3], a[3];
+    cell_velocity<L, kF>(f, G, p, drho, rho, u, a);
+    V inv_eps = simd::splat<V>(1.0);
+    if constexpr (kF == Feature::kPorous) inv_eps = 1.0 / p.eps;
+    constexpr bool kSrc = kF != Feature::kPlain;
+    const V usq = usq_of<L>(u[0], u[1], u[2]);
+    V au = V{};
+    if constexpr (kSrc) {
+      au = a[0] * u[0] + a[1] * u[1];
+      if constexpr (L::D == 3) au += a[2] * u[2];
+    }
     const double om = coll.omega;
     const double sf = 1.0 - 0.5 * om;
     static_for<L::Q>([&](auto ic) {
@@ -115,39 +124,6 @@ inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll
       }
       fo[i] = r;
     });
-  } else {
-    const double op = coll.omega_p, om = coll.omega_m;
-    const double sp = 1.0 - 0.5 * op, sm = 1.0 - 0.5 * om;
-    {  // rest population: even only
-      const V feq = equilibrium_shifted_i<L, 0>(drho, rho, u[0], u[1], u[2], usq, inv_eps);
-      V r = f[0] - op * (f[0] - feq);
-      if constexpr (kSrc)
-        r += sp * guo_source_even<L, 0>(rho, u[0], u[1], u[2], a[0], a[1], a[2], au, inv_eps);
-      fo[0] = r;
-    }
-    static_for<L::Q>([&](auto ic) {
-      constexpr int i = decltype(ic)::value;
-      constexpr int k = L::opp[i];
-      if constexpr (i != 0 && i < k) {
-        // even/odd parts over the pair (i, ī), the equilibrium split directly (§2.2):
-        // f^eq+ − w = w [δρ + ρ((c·u)²/(2cs⁴) − u²/(2cs²))/ε], f^eq− = w ρ c·u/cs²
-        const V cu = cdot_i<L, i>(u[0], u[1], u[2]);
-        const V ep = L::w[i] * (drho + rho * (inv_eps * (4.5 * cu * cu - 1.5 * usq)));
-        const V em = (3.0 * L::w[i]) * (rho * cu);
-        const V fp = 0.5 * (f[i] + f[k]), fm = 0.5 * (f[i] - f[k]);
-        const V rp = op * (fp - ep), rm = om * (fm - em);
-        V ri = f[i] - rp - rm, rk = f[k] - rp + rm;
-        if constexpr (kSrc) {
-          const V s_even =
-              sp * guo_source_even<L, i>(rho, u[0], u[1], u[2], a[0], a[1], a[2], au, inv_eps);
-          const V s_odd = sm * guo_source_odd<L, i>(rho, a[0], a[1], a[2]);
-          ri += s_even + s_odd;
-          rk += s_even - s_odd;
-        }
-        fo[i] = ri;
-        fo[k] = rk;
-      }
-    });
   }
 }
 
@@ -155,9 +131,8 @@ inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll
 /// them through st(q, v) (q an integral_constant). Two passes keep few vectors live: the
 /// moments come from pair sums/differences f_i ± f_ī (two accumulators each: short dependency
 /// chains), and the relaxation reloads each pair (cheap L1 hits) instead of keeping all Q
-/// populations in registers. The same operator as collide<Trt>, regrouped (below): results
-/// differ from it by round-off only, in an order fixed at compile time (independent of the
-/// thread count).
+/// populations in registers. Its arithmetic order is fixed at compile time (results do not
+/// depend on the thread count).
 template <class L, Feature kF, class V, class Ld, class St>
 inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, const Trt& coll,
                                                              const double* G,
