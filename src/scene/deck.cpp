@@ -143,6 +143,18 @@ Schema& Schema::table(std::string name, std::string doc, bool optional) {
   return *this;
 }
 
+Schema& Schema::disabled_table(std::string name, std::string why) {
+  disabled_.emplace_back(std::move(name), std::move(why));
+  return *this;
+}
+
+const std::string* Schema::disabled(std::string_view name) const {
+  const std::string_view top = name.substr(0, name.find('.'));
+  for (const auto& [t, why] : disabled_)
+    if (t == top) return &why;
+  return nullptr;
+}
+
 KeyBuilder Schema::add(const std::string& key, ValueType t, std::string unit, std::string doc) {
   if (find_key(key)) throw std::logic_error("schema: key declared twice: " + key);
   const auto dot = key.rfind('.');
@@ -333,6 +345,7 @@ struct Parser {
       const std::string name =
           prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
       const std::string loc = at(node, name);
+      if (const std::string* why = schema.disabled(name)) fail(name, loc, *why);
       if (node.is_table()) {
         if (!schema.find_table(name)) {
           const std::string s = schema.suggest(name);

@@ -18,9 +18,17 @@ Schema build_schema() {
   declare_common_keys(s);
 #if LBDEM_WITH_FLUID
   fluid::declare_keys(s);
+#else
+  for (const char* t : {"fluid", "porosity"})
+    s.disabled_table(t,
+                     "this lbdem was built without the fluid module: rebuild with "
+                     "-DLBDEM_WITH_FLUID=ON");
 #endif
 #if LBDEM_WITH_DEM
   dem::declare_keys(s);
+#else
+  s.disabled_table("particles",
+                   "this lbdem was built without the DEM module: rebuild with -DLBDEM_WITH_DEM=ON");
 #endif
   return s;
 }

@@ -97,6 +97,10 @@ class Schema {
  public:
   /// Declare a table. Non-optional tables are always resolved (defaults filled).
   Schema& table(std::string name, std::string doc, bool optional = true);
+  /// A table whose module was left out of this build: a deck that names it gets `why`.
+  Schema& disabled_table(std::string name, std::string why);
+  /// Why a table is disabled, or nullptr.
+  const std::string* disabled(std::string_view name) const;
   KeyBuilder real(const std::string& key, std::string unit, std::string doc);
   KeyBuilder integer(const std::string& key, std::string unit, std::string doc);
   KeyBuilder boolean(const std::string& key, std::string doc);
@@ -116,6 +120,7 @@ class Schema {
  private:
   KeyBuilder add(const std::string& key, ValueType t, std::string unit, std::string doc);
   std::vector<TableSpec> tables_;
+  std::vector<std::pair<std::string, std::string>> disabled_;
   std::vector<KeySpec> keys_;  // stable addresses not needed: builders are used immediately
 };
 

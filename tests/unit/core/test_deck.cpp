@@ -150,3 +150,16 @@ TEST(Deck, MarkdownListsEveryKey) {
     EXPECT_NE(md.find("`" + leaf + "`"), std::string::npos) << leaf;
   }
 }
+
+TEST(Deck, DisabledModuleTableSaysHowToBuildIt) {
+  Schema s = test_schema();
+  s.disabled_table("porosity", "built without the fluid module");
+  try {
+    Deck::from_string("[simulation]\ndimension = 2\n[porosity]\nfraction = 0.5\n", s, {}, "d.toml");
+    FAIL();
+  } catch (const DeckError& e) {
+    EXPECT_EQ(e.key(), "porosity");
+    EXPECT_NE(std::string(e.what()).find("built without the fluid module"), std::string::npos);
+    EXPECT_EQ(e.where(), "d.toml:3");
+  }
+}
