@@ -75,6 +75,25 @@ inline __attribute__((always_inline)) void velocity_from_moments(V drho, V jx, V
   }
 }
 
+/// Per-cell terms shared by every collision: 1/ε (1 without porosity), u² and a·u (0 when
+/// there is no source).
+template <class V>
+struct CellTerms {
+  V inv_eps, usq, au;
+};
+
+template <class L, Feature kF, class V>
+inline __attribute__((always_inline)) CellTerms<V> cell_terms(const V* u, const V* a,
+                                                              const PorousCell<V>& p) {
+  CellTerms<V> t{simd::splat<V>(1.0), usq_of<L>(u[0], u[1], u[2]), V{}};
+  if constexpr (kF == Feature::kPorous) t.inv_eps = 1.0 / p.eps;
+  if constexpr (kF != Feature::kPlain) {
+    t.au = a[0] * u[0] + a[1] * u[1];
+    if constexpr (L::D == 3) t.au += a[2] * u[2];
+  }
+  return t;
+}
+
 template <class L, Feature kF, class V>
 inline __attribute__((always_inline)) void cell_velocity(const V* ft, const double* G,
                                                          const PorousCell<V>& p, V& drho, V& rho,
@@ -100,15 +119,8 @@ inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll
   } else {
     V drho, rho, u[3], a[3];
     cell_velocity<L, kF>(f, G, p, drho, rho, u, a);
-    V inv_eps = simd::splat<V>(1.0);
-    if constexpr (kF == Feature::kPorous) inv_eps = 1.0 / p.eps;
+    const auto [inv_eps, usq, au] = cell_terms<L, kF>(u, a, p);
     constexpr bool kSrc = kF != Feature::kPlain;
-    const V usq = usq_of<L>(u[0], u[1], u[2]);
-    V au = V{};
-    if constexpr (kSrc) {
-      au = a[0] * u[0] + a[1] * u[1];
-      if constexpr (L::D == 3) au += a[2] * u[2];
-    }
     const double om = coll.omega;
     const double sf = 1.0 - 0.5 * om;
     static_for<L::Q>([&](auto ic) {
@@ -173,15 +185,8 @@ inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, c
   asm volatile("" ::: "memory");
   V rho, u[3], a[3];
   velocity_from_moments<L, kF>(drho, jx0 + jx1, jy0 + jy1, jz0 + jz1, G, p, rho, u, a);
-  V inv_eps = simd::splat<V>(1.0);
-  if constexpr (kF == Feature::kPorous) inv_eps = 1.0 / p.eps;
+  const auto [inv_eps, usq, au] = cell_terms<L, kF>(u, a, p);
   constexpr bool kSrc = kF != Feature::kPlain;
-  const V usq = usq_of<L>(u[0], u[1], u[2]);
-  V au = V{};
-  if constexpr (kSrc) {
-    au = a[0] * u[0] + a[1] * u[1];
-    if constexpr (L::D == 3) au += a[2] * u[2];
-  }
   const double op = coll.omega_p, om = coll.omega_m;
   const double sp = 1.0 - 0.5 * op, sm = 1.0 - 0.5 * om;
   {  // rest population: even only
