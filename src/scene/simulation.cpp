@@ -42,6 +42,7 @@ Scene build_scene(const Deck& deck) {
     std::unique_ptr<Module> m = e.make(deck, s.geometry);
     std::unique_ptr<Module>& slot = m->role() == Role::kFluid       ? s.fluid
                                     : m->role() == Role::kParticles ? s.particles
+                                    : m->role() == Role::kAnalysis  ? s.analysis
                                                                     : s.coupling;
     slot = std::move(m);
   }
@@ -195,8 +196,8 @@ Report check(const Deck& deck) {
 }
 
 void Scene::initialize() {
-  // The fluid and the particles first, then the coupling that joins them.
-  for (Module* m : {fluid.get(), particles.get(), coupling.get()})
+  // The fluid and the particles first, then the coupling that joins them, then the analysis.
+  for (Module* m : {fluid.get(), particles.get(), coupling.get(), analysis.get()})
     if (m) m->initialize();
 }
 
@@ -206,6 +207,7 @@ void Scene::step() {
     for (long k = 0; k < n_sub; ++k) particles->step();
   if (coupling) coupling->step();
   if (fluid) fluid->step();
+  if (analysis) analysis->step();
 }
 
 int run(const Deck& deck, const RunOptions& opt) {

@@ -10,6 +10,10 @@
 
 #include "lbdem/core/diagnostics.hpp"
 
+namespace lbdem::io {
+class State;
+}
+
 namespace lbdem::scene {
 
 class Deck;
@@ -18,8 +22,9 @@ class Schema;
 using NamedValues = std::vector<std::pair<std::string, double>>;
 
 /// Where a module sits in the time loop (design.md "Architecture"): each loop step runs
-/// the particles' sub-steps, then the coupling (exchange for the fluid), then the fluid.
-enum class Role { kParticles, kCoupling, kFluid };
+/// the particles' sub-steps, then the coupling (exchange for the fluid), then the fluid, then
+/// the analysis (which only reads the others).
+enum class Role { kParticles, kCoupling, kFluid, kAnalysis };
 
 class Module {
  public:
@@ -57,6 +62,12 @@ class Module {
   virtual double memory_bytes() const { return 0; }
   /// Short text for the progress line (e.g. "N=1000").
   virtual std::string progress_note() const { return {}; }
+  /// Checkpoint (design.md: HDF5): write everything needed to continue bit for bit into s,
+  /// names prefixed by name() + "/". Called between loop steps.
+  virtual void save(io::State& /*s*/) const {}
+  /// Restart: read back what save() wrote; called after initialize(), replacing its state.
+  /// Throws io::StateError on a missing or mismatched entry.
+  virtual void load(const io::State& /*s*/) {}
 };
 
 }  // namespace lbdem::scene

@@ -22,11 +22,11 @@ struct RunOptions {
 };
 
 /// The modules of one deck, connected, in time-loop order (design.md "Architecture"): each
-/// loop step runs the particles' sub-steps, then the coupling, then the fluid. `lbdem run`
-/// drives it; tests and tools use it to step the production loop themselves.
+/// loop step runs the particles' sub-steps, then the coupling, then the fluid, then the analysis.
+/// `lbdem run` drives it; tests and tools use it to step the production loop themselves.
 struct Scene {
   Geometry geometry;
-  std::unique_ptr<Module> particles, coupling, fluid;
+  std::unique_ptr<Module> particles, coupling, fluid, analysis;
   double dt = 0;   ///< s, one step of the loop (the fluid step when there is a fluid)
   long n_sub = 1;  ///< particle sub-steps per loop step
   long steps = 0;  ///< loop steps to run
@@ -34,7 +34,7 @@ struct Scene {
 
   std::vector<Module*> all() const {
     std::vector<Module*> m;
-    for (Module* p : {particles.get(), coupling.get(), fluid.get()})
+    for (Module* p : {particles.get(), coupling.get(), fluid.get(), analysis.get()})
       if (p) m.push_back(p);
     return m;
   }
