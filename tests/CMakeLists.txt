@@ -33,5 +33,9 @@ if(LBDEM_PYTHON AND LBDEM_WITH_FLUID AND LBDEM_WITH_DEM)
            COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.py
                    $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
   set_tests_properties(test_cli PROPERTIES LABELS unit TIMEOUT 600)
+  add_test(NAME test_paper_decks
+           COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_paper_decks.py
+                   $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_paper_decks PROPERTIES LABELS unit TIMEOUT 300)
 endif()
 add_subdirectory(paraview)

@@ -19,6 +19,7 @@
 #include "lbdem/coupling/kernels/drag.hpp"
 #include "lbdem/coupling/kernels/filter.hpp"
 #include "lbdem/coupling/kernels/interpolation.hpp"
+#include "lbdem/coupling/kernels/paper_groups.hpp"
 #include "lbdem/coupling/kernels/stress.hpp"
 #include "lbdem/dem/particle_module.hpp"
 #include "lbdem/fluid/fluid_port.hpp"
@@ -118,6 +119,7 @@ class CouplingModule final : public scene::Module {
   std::vector<std::string> write_frame(const std::filesystem::path&, long) override { return {}; }
   void series(scene::NamedValues& out) const override;
   void report(Report& r) const override;
+  void report_paper_groups(Report& r, double U_max, double d) const;
   void check_health(long step) const override;
   void results(scene::NamedValues& out) const override;
   double memory_bytes() const override {
@@ -209,6 +211,7 @@ class CouplingModule final : public scene::Module {
   }
 
   scene::Geometry geom_;
+  std::string paper_case_ = "none";  ///< simulation.paper_case: report the paper's groups
   Config c_;
   double sigma_width_ = 0;
   fluid::FluidPort* port_ = nullptr;
@@ -243,6 +246,7 @@ class CouplingModule final : public scene::Module {
 // ------------------------------------------------------------------ deck
 
 void CouplingModule::read(const scene::Deck& d) {
+  paper_case_ = d.string("simulation.paper_case");
   c_.two_way = d.string("coupling.mode") == "two_way";
   c_.fluid_field = d.string("coupling.fluid_field");
   if (c_.two_way && d.given("coupling.fluid_field"))
@@ -768,6 +772,24 @@ void CouplingModule::check_health(long step) const {
         step, coupling_number_));
 }
 
+void CouplingModule::report_paper_groups(Report& r, double U_max, double d) const {
+  // The paper's groups (physics.md §1.3, §1.6) with U the mean inlet velocity.
+  const bool pipe = geom_.shape == scene::Shape::kPipe;
+  const double U = U_max * (pipe ? 0.5 : 2.0 / 3.0);
+  const double W = pipe ? 2 * geom_.radius : geom_.height();
+  const auto& mat = pm_->config().pair;
+  const PaperGroups g = paper_groups(rho_f_, mu_, U, W, pm_->density(), mat.E, mat.gamma, d);
+  const Table2Row* row = table2_row(paper_case_);
+  auto vs = [&](double v) { return fmt::format("Table 2 {}: {:g}", row->name, v); };
+  r.add("paper U (mean inlet velocity)", U, "m/s", fmt::format("Table 1: {:g}", row->U));
+  r.add("paper Re = ρ_f R_cyl U/μ (as printed)", g.Re_R, "-", vs(row->Re));
+  r.add("paper Re with 2R_cyl (H in 2D)", g.Re_2R, "-", vs(row->Re));
+  r.add("paper λ = E*/(ρ_p U²)", g.lambda, "-", vs(row->lambda));
+  r.add("paper φ = γ/(ρ_p U² R), R = R* = r/2", g.phi_Rstar, "-", vs(row->phi));
+  r.add("paper φ with R = r", g.phi_r, "-", vs(row->phi));
+  r.add("paper β = d_p/(2R_cyl)", g.beta, "-", "0.04");
+}
+
 void CouplingModule::report(Report& r) const {
   const dem::ParticleModule& pm = *pm_;
   const fluid::GridView g = port_->grid();
@@ -789,6 +811,7 @@ void CouplingModule::report(Report& r) const {
     const double Lref = geom_.shape == scene::Shape::kPipe ? 2 * geom_.radius : geom_.height();
     r.add("Stokes number", tau_p * U / Lref, "-", "τp U_max / (H or 2R)");
     r.add("particle Reynolds number (bound)", rho_f_ * d * U / mu_, "-", "ρ_f d U_max/μ");
+    if (paper_case_ != "none") report_paper_groups(r, U, d);
   }
   const double sigma = filter_sigma(c_.kernel, c_.passes);
   r.add("kernel width σ", sigma, "dx",

@@ -23,6 +23,12 @@ void declare_common_keys(Schema& s) {
   s.integer("simulation.seed", "-", "seed of the counter-based random streams")
       .fallback(1LL)
       .at_least(0);
+  s.string("simulation.paper_case",
+           "the seed paper's Table 2 case this deck reproduces (A.1 ... D.2): check prints the "
+           "paper's Re, phi and lambda of this deck beside the table's values")
+      .choices({"none", "A.1", "A.2", "A.3", "A.4", "B.1", "B.2", "B.3", "B.4", "C.1", "C.2", "C.3",
+                "C.4", "D.1", "D.2"})
+      .fallback(std::string("none"));
 
   s.table("output", "What is written, and how often. Output goes to --out (default out/<deck>).",
           false);
