@@ -1,0 +1,664 @@
+#!/usr/bin/python3
+"""Run the seed paper's cases and write docs/paper-comparison.md: our figures beside each of
+the paper's findings, one by one, and the stiffness-against-cost table.
+
+    /usr/bin/python3 tools/paper_report.py [--lbdem build/release/lbdem] [--threads 2]
+        [--only 2d_A4,3d_D1,...] [--full 2d_A4,2d_C4] [--full-quick 2d_A4,2d_C4]
+        [--stiffness] [--stiffness-t2d 15] [--reuse] [--report-only]
+
+- the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
+  reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref;
+- --full NAMES: the full decks of inputs/paper/ (paper stiffness, full length);
+- --full-quick NAMES: the quick decks run for the paper's full physical time (what the issue
+  asks for where a full case does not fit in a session);
+- --stiffness: 2D A.4 at the paper's λ, λ/10, λ/100 and E* = 1 GPa, same (short) physical time;
+- --reuse: keep runs whose run.json says "completed";  --report-only: run nothing.
+
+Runs go to out/paper/<set>/<name>/ (series.csv, aggregates.csv, crossings.csv, profiles.csv,
+pressure.csv, fluid_profile.csv, run.json). Figures are written beside the CSVs and copied to
+docs/paper/; docs/paper-comparison.md is generated (nothing in it is typed by hand: the text
+lives here, the numbers come from the runs).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "out" / "paper"
+DOCS = ROOT / "docs"
+FIG = DOCS / "paper"
+H, TWO_R = 0.25e-3, 0.25e-3
+U = {"A": 2.9167e-3, "B": 3.8889e-3, "C": 5.8333e-3, "D1": 2.9167e-3, "D2": 5.8333e-3}
+RE = {"A": 0.75, "B": 1.0, "C": 1.5, "D1": 0.75, "D2": 1.5}
+PHI = {"1": 15, "2": 150, "3": 1500, "4": 15000}
+
+
+# ----------------------------------------------------------------------------- runs
+def stems():
+    return sorted(p.stem for p in (ROOT / "inputs/paper/quick").glob("*.toml"))
+
+
+def family(stem):
+    """2d_A, 2d_B, 2d_C, 3d_A, 3d_D1, 3d_D2: the scenes that share a non-adhesive reference."""
+    dim, case = stem.split("_")
+    return f"{dim}_{case}" if case.startswith("D") else f"{dim}_{case[0]}"
+
+
+def letter(stem):
+    case = stem.split("_")[1]
+    return case if case.startswith("D") else case[0]
+
+
+def run_case(lbdem, deck, out, sets, threads, reuse):
+    rj = out / "run.json"
+    if reuse and rj.exists():
+        try:
+            if json.loads(rj.read_text()).get("status") == "completed":
+                return
+        except json.JSONDecodeError:
+            pass
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = [str(lbdem), "run", str(deck), "--out", str(out), "--threads", str(threads), "--quiet"]
+    for s in sets:
+        cmd += ["--set", s]
+    print("run:", " ".join(cmd[2:]), flush=True)
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    (out / "stdout.txt").write_text(p.stdout + p.stderr)
+    if p.returncode != 0:
+        print(f"  exit {p.returncode}: {(p.stdout + p.stderr)[-1500:]}", flush=True)
+
+
+NO_ADHESION = ["particles.surface_energy=0", "particles.walls.surface_energy=0"]
+
+
+# ----------------------------------------------------------------------------- reading
+def read_csv(path):
+    if not path.exists():
+        return {}
+    with open(path) as f:
+        rows = list(csv.reader(row for row in f if not row.startswith("#")))
+    if len(rows) < 1:
+        return {}
+    head = rows[0]
+    cols = {h: [] for h in head}
+    for r in rows[1:]:
+        for h, v in zip(head, r):
+            try:
+                cols[h].append(float(v))
+            except ValueError:
+                cols[h].append(v)
+    return {h: (np.array(v) if v and not isinstance(v[0], str) else v) for h, v in cols.items()}
+
+
+def col(d, *names):
+    for n in names:
+        if n in d:
+            return d[n]
+    return None
+
+
+class Run:
+    def __init__(self, out, stem):
+        self.out, self.stem = out, stem
+        self.ok = (out / "run.json").exists()
+        self.json = json.loads((out / "run.json").read_text()) if self.ok else {}
+        self.status = self.json.get("status", "missing")
+        self.wall = self.json.get("timings", {}).get("wall_s", math.nan)
+        self.series = read_csv(out / "series.csv")
+        self.agg = read_csv(out / "aggregates.csv")
+        self.cross = read_csv(out / "crossings.csv")
+        self.prof = read_csv(out / "profiles.csv")
+        self.pres = read_csv(out / "pressure.csv")
+        self.fprof = read_csv(out / "fluid_profile.csv")
+        res = self.json.get("results", {})
+        self.results = res
+        self.dim = 3 if stem.startswith("3d") else 2
+        self.W = H if self.dim == 2 else TWO_R
+        self.U = U[letter(stem)]
+
+    def t_dimless(self, t):
+        return np.asarray(t) * self.U / self.W
+
+    def ntot(self):
+        t = col(self.agg, "time")
+        n = col(self.agg, "n_tot", "N_tot")
+        if t is None or n is None:
+            t, n = col(self.series, "time"), col(self.series, "analysis_n_tot", "particles_n")
+        return (np.asarray(t), np.asarray(n)) if t is not None else (np.array([]), np.array([]))
+
+    def mean_ntot(self, t0_dimless):
+        t, n = self.ntot()
+        if len(t) == 0:
+            return math.nan
+        m = self.t_dimless(t) >= t0_dimless
+        return float(np.mean(n[m])) if m.any() else math.nan
+
+    def frozen_end(self):
+        f = col(self.series, "particles_frozen")
+        return float(f[-1]) if f is not None and len(f) else math.nan
+
+    def wall_particles_end(self):
+        w = col(self.agg, "wall_particles", "particles_in_wall_aggregates")
+        return float(w[-1]) if w is not None and len(w) else self.frozen_end()
+
+    def first_deposit_time(self):
+        t = col(self.series, "time")
+        f = col(self.series, "particles_frozen")
+        w = col(self.series, "particles_wall_contacts")
+        for arr in (f, w):
+            if arr is not None and t is not None and (arr > 0).any():
+                return float(self.t_dimless(t[np.argmax(arr > 0)]))
+        return math.nan
+
+    def crossing_table(self):
+        """{plane: (sizes, percent, counts)} from crossings.csv."""
+        c = self.cross
+        plane = col(c, "plane", "plane_x_over_w", "x_over_w")
+        size = col(c, "size_class", "size", "class")
+        cnt = col(c, "count", "C")
+        if plane is None or size is None or cnt is None:
+            return {}
+        out = {}
+        for p in sorted(set(plane.tolist())):
+            m = plane == p
+            s, n = size[m], cnt[m]
+            tot = n.sum()
+            out[p] = (s, 100 * n / tot if tot > 0 else n * 0, n)
+        return out
+
+    def mean_crossing_size(self, plane_index=-1):
+        """Aggregate-number-weighted mean size (classes ≥ 20 counted as 20) at a plane."""
+        t = self.crossing_table()
+        if not t:
+            return math.nan
+        p = sorted(t)[plane_index]
+        s, _, n = t[p]
+        return float((s * n).sum() / n.sum()) if n.sum() > 0 else math.nan
+
+    def large_fraction(self, plane_index=-1, threshold=2):
+        t = self.crossing_table()
+        if not t:
+            return math.nan
+        p = sorted(t)[plane_index]
+        s, _, n = t[p]
+        return float(n[s >= threshold].sum() / n.sum()) if n.sum() > 0 else math.nan
+
+
+# ----------------------------------------------------------------------------- figures
+def savefig(fig, name, runs_dir):
+    FIG.mkdir(parents=True, exist_ok=True)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(runs_dir / name, dpi=110)
+    fig.savefig(FIG / name, dpi=110)
+    plt.close(fig)
+    return f"paper/{name}"
+
+
+def fig_aggregates(runs, names, title, fname, base):
+    n = len(names)
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.0), sharey=True, squeeze=False)
+    for ax, stem in zip(axes[0], names):
+        r = runs.get(stem)
+        ax.set_title(stem.replace("_", " "), fontsize=9)
+        if not r:
+            continue
+        tab = r.crossing_table()
+        width = 0.8 / max(1, len(tab))
+        for k, p in enumerate(sorted(tab)):
+            s, pc, _ = tab[p]
+            ax.bar(s + (k - (len(tab) - 1) / 2) * width, pc, width=width, label=f"x/W = {p:g}")
+        ax.set_xlabel("aggregate size N_c (20: ≥ 20)")
+        ax.set_yscale("log")
+    axes[0][0].set_ylabel("% aggregates")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    return savefig(fig, fname, base)
+
+
+def fig_ntot(runs, groups, refs, fname, base, dimless_label):
+    fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups), 3.2), squeeze=False)
+    for ax, (label, names) in zip(axes[0], groups):
+        for stem in names:
+            r = runs.get(stem)
+            if not r:
+                continue
+            t, n = r.ntot()
+            ref = refs.get(family(stem), math.nan)
+            if len(t):
+                ax.plot(r.t_dimless(t), n / ref, label=f"φ = {PHI.get(stem[-1], 15000)}")
+        ax.axhline(1, color="k", lw=0.5)
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel(dimless_label)
+    axes[0][0].set_ylabel("N̄_tot = N_tot / N_tot,ref(φ = 0)")
+    axes[0][0].legend(fontsize=7)
+    return savefig(fig, fname, base)
+
+
+def fig_profiles(runs, groups, fname, base, ylabel):
+    fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups), 3.2), squeeze=False)
+    for ax, (label, names) in zip(axes[0], groups):
+        fluid_done = False
+        for stem in names:
+            r = runs.get(stem)
+            if not r or not r.prof:
+                continue
+            y = col(r.prof, "y_over_w", "y", "bin_centre")
+            vp = col(r.prof, "particle_vx_over_u", "particle_vx")
+            uf = col(r.prof, "fluid_ux_over_u", "fluid_ux")
+            if y is None or vp is None:
+                continue
+            ax.plot(vp, y, "o-", ms=2, label=f"particles φ = {PHI.get(stem[-1], 15000)}")
+            if uf is not None and not fluid_done:
+                ax.plot(uf, y, "k--", lw=1, label="fluid")
+                fluid_done = True
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("v_x / U")
+    axes[0][0].set_ylabel(ylabel)
+    axes[0][0].legend(fontsize=6)
+    return savefig(fig, fname, base)
+
+
+def fig_pressure(runs, names, fname, base):
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    for stem in names:
+        r = runs.get(stem)
+        if not r or not r.pres:
+            continue
+        t = col(r.pres, "time")
+        dp = col(r.pres, "dp_over_dp0", "dp_ratio")
+        if t is not None and dp is not None:
+            ax.plot(r.t_dimless(t), dp, label=stem.replace("_", " "))
+    ax.set_xlabel("t_3D = U t / (2R)")
+    ax.set_ylabel("Δp / Δp0")
+    ax.legend(fontsize=7)
+    return savefig(fig, fname, base)
+
+
+def fig_fluid_profile(runs, names, fname, base):
+    fig, ax = plt.subplots(figsize=(4.5, 3.2))
+    for stem in names:
+        r = runs.get(stem)
+        if not r or not r.fprof:
+            continue
+        t = col(r.fprof, "time")
+        y = col(r.fprof, "y_over_w", "y")
+        u = col(r.fprof, "ux_over_u", "fluid_ux_over_u", "ux")
+        if y is None or u is None:
+            continue
+        last = t == t.max() if t is not None else np.ones_like(y, bool)
+        ax.plot(u[last], y[last], "o-", ms=2, label=stem.replace("_", " "))
+    yy = np.linspace(0, 1, 101)
+    ax.plot(2 * (1 - (2 * yy - 1) ** 2), yy, "k--", lw=1, label="Hagen–Poiseuille 2U(1−r²/R²)")
+    ax.set_xlabel("u_x / U at x/2R = 6")
+    ax.set_ylabel("y / 2R")
+    ax.legend(fontsize=7)
+    return savefig(fig, fname, base)
+
+
+# ----------------------------------------------------------------------------- report
+def fmtv(x, spec=".3g"):
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
+
+def verdict(ok):
+    return "**holds**" if ok is True else ("**does not hold**" if ok is False else "**not measured**")
+
+
+def monotone_fraction(values):
+    """Fraction of consecutive pairs that increase (NaN pairs skipped)."""
+    pairs = [(a, b) for a, b in zip(values, values[1:]) if not (math.isnan(a) or math.isnan(b))]
+    return sum(b > a for a, b in pairs) / len(pairs) if pairs else math.nan
+
+
+def write_report(sets, refs, stiff, figs, args):
+    q = sets.get("quick", {})
+    L = []
+    add = L.append
+    add("# Comparison with the seed paper (aggregation and clogging in a microchannel)\n")
+    add("Generated by `tools/paper_report.py` from the runs under `out/paper/` (do not edit by "
+        "hand). Command of this version: `/usr/bin/python3 tools/paper_report.py "
+        + " ".join(args) + "`.\n")
+    add(ASSUMPTIONS)
+    add("## Runs\n")
+    add("| set | case | status | wall s | simulated s | N_tot (end) | frozen (end) | "
+        "mean crossing size at x/W = 6 | aggregates ≥ 2 at x/W = 6 |")
+    add("|---|---|---|---|---|---|---|---|---|")
+    for sname, runs in sets.items():
+        for stem, r in sorted(runs.items()):
+            t = col(r.series, "time")
+            tend = float(t[-1]) if t is not None and len(t) else math.nan
+            _, n = r.ntot()
+            add(f"| {sname} | {stem} | {r.status} | {fmtv(r.wall, '.0f')} | {fmtv(tend, '.3g')} | "
+                f"{fmtv(float(n[-1]) if len(n) else math.nan, '.0f')} | {fmtv(r.frozen_end(), '.0f')} | "
+                f"{fmtv(r.mean_crossing_size())} | {fmtv(r.large_fraction())} |")
+    add("")
+    add("Non-adhesive reference counts N_tot,ref (mean over the statistics window): "
+        + ", ".join(f"{k} = {fmtv(v, '.1f')}" for k, v in sorted(refs.items())) + ". The ideal "
+        "count φV/V_p is 637 in 2D and 9375 in 3D (physics.md §1.4).\n")
+    add("## Findings, one by one\n")
+    for text in findings(q, refs):
+        add(text)
+    add("## Figures\n")
+    for cap, path in figs:
+        add(f"**{cap}**\n\n![{cap}]({path})\n")
+    if stiff:
+        add("## Stiffness against cost (2D A.4)\n")
+        add("Same deck, same physical time, only the modulus changed (`--stiffness`). "
+            "The DEM step follows the automatic criteria, so a softer particle takes fewer, "
+            "larger steps.\n")
+        add("| E* (Pa) | λ | DEM step (s) | wall s | N̄_tot (window) | mean crossing size x/W = 6 | "
+            "aggregates ≥ 2 at x/W = 6 | frozen (end) |")
+        add("|---|---|---|---|---|---|---|---|")
+        ref = refs.get("2d_A", math.nan)
+        for label, r in stiff:
+            dts = [d for d in r.json.get("derived", {}).items() if d[0] == "DEM step"]
+            dt = dts[0][1]["value"] if dts else math.nan
+            E = float(label)
+            add(f"| {E:.3g} | {E / (2600 * U['A'] ** 2):.4g} | {fmtv(dt)} | {fmtv(r.wall, '.0f')} | "
+                f"{fmtv(r.mean_ntot(STAT_START[2]) / ref)} | {fmtv(r.mean_crossing_size())} | "
+                f"{fmtv(r.large_fraction())} | {fmtv(r.frozen_end(), '.0f')} |")
+        add("")
+        add("![stiffness](paper/stiffness.png)\n")
+    (DOCS / "paper-comparison.md").write_text("\n".join(L) + "\n")
+    print("wrote docs/paper-comparison.md")
+
+
+STAT_START = {2: 10.0, 3: 8.0}
+
+
+def findings(q, refs):
+    out = []
+
+    def nbar(stem):
+        r = q.get(stem)
+        if not r:
+            return math.nan
+        return r.mean_ntot(STAT_START[r.dim]) / refs.get(family(stem), math.nan)
+
+    # 1. aggregates grow with φ and Re
+    rows = []
+    incr_phi, incr_re = [], []
+    for s in "ABC":
+        sizes = [q[f"2d_{s}{k}"].mean_crossing_size() if f"2d_{s}{k}" in q else math.nan
+                 for k in "1234"]
+        rows.append((s, sizes))
+        incr_phi.append(monotone_fraction(sizes))
+    for k in "1234":
+        sizes = [q[f"2d_{s}{k}"].mean_crossing_size() if f"2d_{s}{k}" in q else math.nan
+                 for s in "ABC"]
+        incr_re.append(monotone_fraction(sizes))
+    fphi = np.nanmean(incr_phi) if not all(math.isnan(x) for x in incr_phi) else math.nan
+    fre = np.nanmean(incr_re) if not all(math.isnan(x) for x in incr_re) else math.nan
+    ok = None if math.isnan(fphi) else bool(fphi >= 0.75 and fre >= 0.5)
+    t = ["### 1. Aggregates grow with φ and with Re (paper: Figs. 3–6)\n",
+         "Mean aggregate size crossing x/H = 6 (aggregate-number weighted, the paper's Eq. 11 "
+         "counts), quick 2D runs:\n", "| Re | φ = 15 | 150 | 1500 | 15000 |", "|---|---|---|---|---|"]
+    for s, sizes in rows:
+        t.append(f"| {RE[s]} | " + " | ".join(fmtv(v) for v in sizes) + " |")
+    t.append(f"\nFraction of steps in φ that increase the size: {fmtv(fphi)}; in Re: {fmtv(fre)}. "
+             f"Verdict: {verdict(ok)}.\n")
+    out.append("\n".join(t))
+
+    # 2. wall deposition from φ = 1500 (a monolayer)
+    t = ["### 2. Wall deposition, a monolayer, at high adhesion (paper: from φ = 1500; Fig. 5 "
+         "also at φ > 150 for Re = 1.5)\n",
+         "Frozen (wall-deposited) particles at the end and the monolayer coverage n_frozen·d/(2L) "
+         "of the two walls:\n", "| Re | φ = 15 | 150 | 1500 | 15000 |", "|---|---|---|---|---|"]
+    lo, hi = [], []
+    for s in "ABC":
+        cells = []
+        for k in "1234":
+            r = q.get(f"2d_{s}{k}")
+            f = r.frozen_end() if r else math.nan
+            cov = f * 10e-6 / (2 * 2e-3)
+            cells.append(f"{fmtv(f, '.0f')} ({fmtv(cov, '.2f')})")
+            (lo if k in "12" else hi).append(f)
+        t.append(f"| {RE[s]} | " + " | ".join(cells) + " |")
+    ok = None
+    if lo and hi and not all(math.isnan(x) for x in lo + hi):
+        ok = bool(np.nanmean(hi) > 2 * max(1.0, np.nanmean(lo)))
+    t.append(f"\nVerdict: deposition rises from φ = 1500: {verdict(ok)}.\n")
+    out.append("\n".join(t))
+
+    # 3. C.4 clogs and never reaches steady state
+    t = ["### 3. C.4 clogs and never reaches a steady state (paper: Figs. 5d, 7)\n"]
+    slopes = {}
+    for stem in [f"2d_{s}4" for s in "ABC"] + ["2d_C1"]:
+        r = q.get(stem)
+        if not r:
+            continue
+        tt, n = r.ntot()
+        if len(tt) < 4:
+            continue
+        td = r.t_dimless(tt)
+        m = td >= td.max() / 2
+        ref = refs.get(family(stem), math.nan)
+        if m.sum() > 3:
+            slopes[stem] = np.polyfit(td[m], n[m] / ref, 1)[0]
+    t.append("Slope of N̄_tot per unit t_2D over the second half of the run: "
+             + ", ".join(f"{k}: {fmtv(v)}" for k, v in slopes.items()) + ".\n")
+    ok = None
+    if "2d_C4" in slopes:
+        others = [abs(v) for k, v in slopes.items() if k != "2d_C4"]
+        ok = bool(slopes["2d_C4"] > 0.005 and (not others or slopes["2d_C4"] > 2 * max(others)))
+    t.append(f"Verdict (C.4's N̄_tot still rising, clearly faster than the others): {verdict(ok)}.\n")
+    out.append("\n".join(t))
+
+    # 4. 3D aggregates larger than 2D and deposit earlier
+    t = ["### 4. 3D aggregates are larger than 2D and deposit earlier (paper: Figs. 9–11)\n",
+         "| case | mean size x/W = 6, 2D | 3D | first deposit t·U/W, 2D | 3D |", "|---|---|---|---|---|"]
+    big, early = [], []
+    for k in "1234":
+        a, b = q.get(f"2d_A{k}"), q.get(f"3d_A{k}")
+        sa = a.mean_crossing_size() if a else math.nan
+        sb = b.mean_crossing_size() if b else math.nan
+        da = a.first_deposit_time() if a else math.nan
+        db = b.first_deposit_time() if b else math.nan
+        t.append(f"| A.{k} | {fmtv(sa)} | {fmtv(sb)} | {fmtv(da)} | {fmtv(db)} |")
+        if not (math.isnan(sa) or math.isnan(sb)):
+            big.append(sb > sa)
+        if not (math.isnan(da) or math.isnan(db)):
+            early.append(db < da)
+    ok = None if not big else bool(sum(big) >= len(big) / 2 and (not early or sum(early) >= len(early) / 2))
+    t.append(f"\nVerdict: {verdict(ok)}.\n")
+    out.append("\n".join(t))
+
+    # 5. two-way coupling delays deposition
+    t = ["### 5. Two-way coupling delays deposition (paper: Figs. 12–13)\n"]
+    a, d = q.get("3d_A4"), q.get("3d_D1")
+    ok = None
+    if a and d:
+        wa, wd = a.wall_particles_end(), d.wall_particles_end()
+        fa, fd = a.first_deposit_time(), d.first_deposit_time()
+        t.append(f"Wall-attached particles at the end: one-way A.4 {fmtv(wa, '.0f')}, two-way D.1 "
+                 f"{fmtv(wd, '.0f')}; first deposit at t_3D = {fmtv(fa)} (one-way) and {fmtv(fd)} "
+                 "(two-way). The one-way runs freeze every particle that touches the wall; the "
+                 "two-way runs use the adhesive wall, so particles can leave it again.\n")
+        if not (math.isnan(wa) or math.isnan(wd)):
+            ok = bool(wd < wa)
+    t.append(f"Verdict: {verdict(ok)}.\n")
+    out.append("\n".join(t))
+
+    # 6. Δp/Δp0 rises, then fluctuates
+    t = ["### 6. Δp/Δp0 rises, then fluctuates (paper: Fig. 16)\n"]
+    ok = None
+    for stem in ("3d_D1", "3d_D2"):
+        r = q.get(stem)
+        if not r or not r.pres:
+            continue
+        dp = col(r.pres, "dp_over_dp0", "dp_ratio")
+        if dp is None or len(dp) < 4:
+            continue
+        n = len(dp)
+        first, last = dp[: max(1, n // 10)].mean(), dp[n // 2:].mean()
+        fl = dp[n // 2:].std()
+        t.append(f"{stem}: Δp/Δp0 first tenth {fmtv(first, '.4f')}, second half {fmtv(last, '.4f')} "
+                 f"± {fmtv(fl, '.2g')} (std).\n")
+        ok = bool(last > first) if ok is None else (ok and last > first)
+    t.append(f"Verdict (rises): {verdict(ok)}.\n")
+    out.append("\n".join(t))
+    return out
+
+
+ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.md §1.3–1.6)
+
+- **Velocity.** U is the mean inlet velocity, 2.9167, 3.8889 and 5.8333 mm/s (Table 1); the
+  inlet profile is the developed parabola with that mean.
+- **Reynolds number.** Table 2's Re is a label. ρ_f 2R_cyl U/μ (= ρ_f H U/μ in 2D) gives
+  0.972 × the labels (0.729, 0.972, 1.458); the printed ρ_f R_cyl U/μ gives half of that. No
+  definition reproduces the labels exactly; the velocities are in the exact ratio 0.75 : 1 : 1.5.
+  `lbdem check` on a paper deck prints both beside Table 2's value.
+- **Modulus.** E* = λρ_pU² = 6.5 MPa for every row: Table 2's λ reproduces all three velocities
+  with that value to 3·10⁻⁵; Table 1's "E = 1 GPa" would give λ = 4.5·10¹⁰. The decks give
+  `effective_modulus` (the pair's E*), ν = 0.3.
+- **Surface energy.** γ = φρ_pU²R with R = R* = r/2, the paper's symbol list ("effective
+  radius"); R = r would double γ. `check` prints φ under both readings.
+- **2D.** Circles of a sphere's mass moving in the plane; the solid fraction 0.1 is an area
+  fraction of circles (637 particles in the channel), injected at the mean-flux rate
+  φUH/(πd²/4) = 928 s⁻¹ at Re 0.75. Table 1's f_add = 6φUR²/d³ is the 3D formula; applied in
+  2D it would mean an area fraction near 3.
+- **Injection.** Random non-overlapping positions in a one-diameter slab at the inlet, the
+  cross-stream position drawn with probability ∝ u_x (flux-weighted: a uniform concentration),
+  with the local fluid velocity, reproducible from the deck's seed. A crowded inlet delays a
+  particle (counted), never drops it. A particle whose centre passes the outlet is removed.
+- **One-way cases** (A–C in 2D, A in 3D): the analytic developed profile stands in for the fluid
+  (the paper's assumption), Stokes drag, the paper's freeze wall, no tangential, rolling or
+  twisting resistance (its Eqs. 1–2 are "decoupled"); Tsuji damping with e = 0.5 (the paper
+  gives no value).
+- **Two-way cases** (D.1, D.2): the LBM fluid (TRT, dx = 10 µm ≈ d_p, like the paper's 84 000
+  cells), Beetstra drag, Peskin-4 kernel and 4 filter passes, adhesive JKR walls without freeze
+  (resuspension possible, as in LIGGGHTS), Mindlin sliding and Dominik–Tielens rolling.
+- **DEM step.** lbdem's automatic step (8.1·10⁻⁸ s at E* = 6.5 MPa, set by the Rayleigh
+  criterion). Table 1's steps read as U·Δt/H give ≈ 10⁻⁷ s for every case (physics.md §1.6).
+- **End times.** t_2D = Ut/H = 116/155/235 (≈ 10 s for every case), t_3D = Ut/(2R) = 50
+  (4.29 s at Re 0.75, 2.14 s at Re 1.5; the paper does not state the length scale).
+  Statistics start after the filling: t_2D = 10, t_3D = 8 (one flow-through).
+- **Quick decks** (`inputs/paper/quick/`): E*/100 (λ/100; the DEM step grows 5×), t_2D = 30 or
+  t_3D = 12, and dx = 20 µm for the two-way fluid. Softer particles stick more easily (the
+  sticking velocity scales as E*^(-1/3)); the stiffness table below measures what that changes.
+"""
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--only", default="")
+    ap.add_argument("--full", default="")
+    ap.add_argument("--full-quick", default="")
+    ap.add_argument("--stiffness", action="store_true")
+    ap.add_argument("--stiffness-t2d", type=float, default=15.0)
+    ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--report-only", action="store_true")
+    a = ap.parse_args()
+    argv = sys.argv[1:]
+    names = [s for s in a.only.split(",") if s] or stems()
+    quick_dir = ROOT / "inputs/paper/quick"
+    if not a.report_only:
+        fams = sorted({family(s) for s in names})
+        for stem in names:
+            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick" / stem, [], a.threads,
+                     a.reuse)
+        for fam in fams:  # non-adhesive references: the family's φ = 15 deck with γ = 0
+            stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
+            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, NO_ADHESION,
+                     a.threads, a.reuse)
+        for stem in [s for s in a.full.split(",") if s]:
+            run_case(a.lbdem, ROOT / "inputs/paper" / f"{stem}.toml", OUT / "full" / stem, [],
+                     a.threads, a.reuse)
+        for stem in [s for s in a.full_quick.split(",") if s]:
+            full_end = [ln for ln in (ROOT / "inputs/paper" / f"{stem}.toml").read_text().splitlines()
+                        if ln.startswith("end_time")][0].split("=")[1].strip()
+            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "full_quick" / stem,
+                     [f"simulation.end_time={full_end}"], a.threads, a.reuse)
+            run_case(a.lbdem, quick_dir / f"{family(stem)}1.toml", OUT / "full_quick_ref" / family(stem),
+                     NO_ADHESION + [f"simulation.end_time={full_end}"], a.threads, a.reuse)
+        if a.stiffness:
+            t_end = a.stiffness_t2d * H / U["A"]
+            for E in ("6.5e6", "6.5e5", "6.5e4", "1e9"):
+                run_case(a.lbdem, quick_dir / "2d_A4.toml", OUT / "stiffness" / f"E{E}",
+                         [f"particles.effective_modulus={E}", f"simulation.end_time={t_end:.6g}"],
+                         a.threads, a.reuse)
+    sets = {}
+    for sname in ("quick", "full", "full_quick"):
+        d = OUT / sname
+        if d.exists():
+            sets[sname] = {p.name: Run(p, p.name) for p in sorted(d.iterdir()) if p.is_dir()}
+    refs = {}
+    for d in (OUT / "quick_ref").glob("*") if (OUT / "quick_ref").exists() else []:
+        r = Run(d, d.name + ("1" if not d.name.endswith(("D1", "D2")) else ""))
+        refs[d.name] = r.mean_ntot(STAT_START[r.dim])
+    q = sets.get("quick", {})
+    base = OUT / "quick"
+    figs = []
+    if q:
+        for s in "ABC":
+            figs.append((f"Fig. 6 analogue: %Aggregate at x/H = 2, 4, 6, 2D, Re = {RE[s]} (quick)",
+                         fig_aggregates(q, [f"2d_{s}{k}" for k in "1234"], f"2D Re = {RE[s]}",
+                                        f"fig6_2d_{s}.png", base)))
+        figs.append(("Fig. 7 analogue: N̄_tot against t_2D (quick)",
+                     fig_ntot(q, [(f"Re = {RE[s]}", [f"2d_{s}{k}" for k in "1234"]) for s in "ABC"],
+                              refs, "fig7_ntot_2d.png", base, "t_2D = U t / H")))
+        figs.append(("Fig. 8 analogue: particle and fluid velocity profiles, 2D (quick)",
+                     fig_profiles(q, [(f"Re = {RE[s]}", [f"2d_{s}{k}" for k in "1234"]) for s in "ABC"],
+                                  "fig8_profiles_2d.png", base, "y / H")))
+        figs.append(("Fig. 10 analogue: velocity profiles, 3D one-way (quick)",
+                     fig_profiles(q, [("3D Re = 0.75", [f"3d_A{k}" for k in "1234"])],
+                                  "fig10_profiles_3d.png", base, "y / 2R")))
+        figs.append(("Fig. 11 analogue: %Aggregate, 3D one-way (quick)",
+                     fig_aggregates(q, [f"3d_A{k}" for k in "1234"], "3D one-way, Re = 0.75",
+                                    "fig11_3d.png", base)))
+        figs.append(("Fig. 13 analogue: one-way (A.4) against two-way (D.1, D.2), 3D (quick)",
+                     fig_aggregates(q, ["3d_A4", "3d_D1", "3d_D2"], "3D one-way vs two-way",
+                                    "fig13_oneway_twoway.png", base)))
+        figs.append(("Fig. 15 analogue: fluid velocity at x/2R = 6, two-way (quick)",
+                     fig_fluid_profile(q, ["3d_D1", "3d_D2"], "fig15_fluid_profile.png", base)))
+        figs.append(("Fig. 16 analogue: Δp/Δp0 against t_3D, two-way (quick)",
+                     fig_pressure(q, ["3d_D1", "3d_D2"], "fig16_pressure.png", base)))
+    fq = sets.get("full_quick", {})
+    if fq:
+        frefs = {}
+        for d in (OUT / "full_quick_ref").glob("*") if (OUT / "full_quick_ref").exists() else []:
+            r = Run(d, d.name + "1")
+            frefs[d.name] = r.mean_ntot(STAT_START[r.dim])
+        figs.append(("Full physical time at the quick decks' stiffness: N̄_tot against t_2D",
+                     fig_ntot(fq, [("full length", sorted(fq))], frefs, "fig7_ntot_full.png",
+                              OUT / "full_quick", "t_2D = U t / H")))
+        figs.append(("Full physical time: %Aggregate at x/H = 2, 4, 6",
+                     fig_aggregates(fq, sorted(fq), "full length (quick stiffness)",
+                                    "fig6_full.png", OUT / "full_quick")))
+    stiff = []
+    if (OUT / "stiffness").exists():
+        for E in ("6.5e6", "6.5e5", "6.5e4", "1e9"):
+            d = OUT / "stiffness" / f"E{E}"
+            if d.exists():
+                stiff.append((E, Run(d, "2d_A4")))
+        if stiff:
+            fig, ax = plt.subplots(figsize=(5, 3.4))
+            ref = refs.get("2d_A", math.nan)
+            for E, r in stiff:
+                ax.scatter(r.wall, r.mean_ntot(STAT_START[2]) / ref, label=f"E* = {float(E):.3g} Pa")
+            ax.set_xscale("log")
+            ax.set_xlabel("wall time (s, 2 threads)")
+            ax.set_ylabel("N̄_tot over the window")
+            ax.legend(fontsize=7)
+            savefig(fig, "stiffness.png", OUT / "stiffness")
+    write_report(sets, refs, stiff, figs, argv)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
