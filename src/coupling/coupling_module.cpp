@@ -103,6 +103,9 @@ class CouplingModule final : public scene::Module {
     dt_ = g.dt;
     rho_f_ = g.rho_f;
     mu_ = g.mu;
+    // The injector's inlet flow: the velocity a particle at x would see (first used at the first
+    // loop step, after initialize(); `check` gets the developed profile).
+    pm_->set_inlet_flow([this](const double x[3], double u[3]) { point_velocity(x, u); });
     if (sigma_width_ > 0) {
       const double v0 = filter_sigma(c_.kernel, 0);
       const double need = sigma_width_ * sigma_width_ / (dx_ * dx_) - v0 * v0;
@@ -193,6 +196,23 @@ class CouplingModule final : public scene::Module {
   double screened_mobility(double d, double vp, double eps) const;
   void fluid_force_field(const dem::ParticleStore& p, std::string& name, int& comps,
                          std::vector<double>& v);
+  /// Fluid velocity (m/s) at a point x (m), interpolated as for a particle (analytic field, or
+  /// before initialize(): the developed profile of the drive).
+  void point_velocity(const double x[3], double u[3]) const {
+    const double xi[3] = {(x[0] - geom_.lo[0]) / dx_, (x[1] - geom_.lo[1]) / dx_,
+                          geom_.dimension == 3 ? (x[2] - geom_.lo[2]) / dx_ : 0.5};
+    u[0] = u[1] = u[2] = 0;
+    if (c_.fluid_field == "analytic" || !ready_) {
+      if (port_->analytic_velocity(xi, u))
+        for (int a = 0; a < 3; ++a) u[a] *= dx_ / dt_;
+    } else {
+      Stencil s;
+      make_stencil(grid_view(), c_.kernel, xi, s);
+      for (int k = 0; k < s.count; ++k)
+        for (int a = 0; a < 3; ++a) u[a] += s.w[k] * fields_[std::size_t(s.node[k]) * kComps + a];
+    }
+    if (geom_.dimension == 2) u[2] = 0;
+  }
   Grid grid_view() const {
     Grid g;
     const fluid::GridView f = port_->grid();

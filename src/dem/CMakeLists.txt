@@ -2,6 +2,7 @@ add_library(lbdem_dem STATIC
   dem_bench.cpp
   dem_keys.cpp
   dem_module.cpp
+  injector.cpp
   dem_probe.cpp
   dem_solver.cpp
   neighbor_list.cpp

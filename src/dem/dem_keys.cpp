@@ -161,6 +161,55 @@ void declare_keys(scene::Schema& s) {
             "list: free | frozen | driven (moves at its velocity, ignores forces) per particle")
       .choices({"free", "frozen", "driven"});
 
+  s.table("particles.inject",
+          "Particle injection at the inlet x = 0 and removal at the outlet x = length (the "
+          "paper's clogging runs; physics.md §1.4, §4.6). Present: injection is on; needs an "
+          "open x axis (a channel, duct or pipe, not periodic in x: [fluid.inlet]). Once per "
+          "loop step, rate × (time since the last step) is added to a due count and particles "
+          "are inserted while one is due: centres in the slab x in [r, r + slab], never "
+          "overlapping a particle or a wall (a crowded inlet delays a particle to the next "
+          "step; counted in series.csv: particles_inject_delays), with the local fluid "
+          "velocity (or velocity without a fluid), radii as the fill (polydispersity), fresh "
+          "ids. Positions are counter-based random draws keyed by (simulation.seed, serial "
+          "number, attempt). A particle whose centre passes x = length is removed "
+          "(particles_removed). With injection, particles.init.mode defaults to none.");
+  s.real("particles.inject.solid_fraction", "-",
+         "target solid fraction φ: volume fraction (3D), area fraction of the circles (2D). "
+         "It sets the mean-flux rate f = φ Q / V_p, Q = ∫ u_x dA over the inlet section (2D: "
+         "Q = ∫ u_x dy and V_p = π d²/4; polydisperse: the mean V_p): 6φUR²/d³ for a pipe, "
+         "φUH/(πd²/4) for a 2D channel of mean velocity U")
+      .required()
+      .above(0)
+      .below(0.74);
+  s.real("particles.inject.rate", "1/s", "injection rate instead of the mean-flux rate")
+      .above(0)
+      .derived_default("φ Q / V_p, Q by the midpoint rule when injection starts");
+  s.string("particles.inject.sampling",
+           "cross-stream position of an injected centre: flux (probability proportional to "
+           "the local u_x, which keeps the steady concentration uniform) or uniform over the "
+           "section (slow near-wall particles pile up: the steady count exceeds φV/V_p)")
+      .fallback(std::string("flux"))
+      .choices({"flux", "uniform"});
+  s.real("particles.inject.slab", "m",
+         "thickness of the insertion slab: centres x in [r, r + slab], so an injected particle "
+         "lies wholly inside the domain, its rear at most slab behind the inlet plane")
+      .above(0)
+      .derived_default("particles.diameter");
+  s.real("particles.inject.start", "s",
+         "injection begins at this simulated time (a coupling develops the flow before the "
+         "loop, so 0 is fine)")
+      .fallback(0.0)
+      .at_least(0);
+  s.integer("particles.inject.max_attempts", "-",
+            "non-overlapping positions tried per particle per loop step before it is delayed")
+      .fallback(50LL)
+      .at_least(1);
+  s.reals("particles.inject.velocity", "m/s",
+          "velocity of an injected particle in a deck without a fluid (2 or 3 components; its "
+          "x component is the u_x of the rate and of the flux sampling); with a coupling the "
+          "particle gets the local fluid velocity")
+      .length(2, 3);
+
   s.table("particles.validation",
           "Validation measurement for two-body decks (results() in run.json). collision and "
           "pulloff etc. use particles 0 and 1 of the list; wall cases particle 0 and the "

@@ -11,6 +11,7 @@
 #include "lbdem/core/error.hpp"
 #include "lbdem/dem/counter_rng.hpp"
 #include "lbdem/dem/particle_module.hpp"
+#include "lbdem/io/state.hpp"
 #include "lbdem/io/vtk_writers.hpp"
 #include "lbdem/scene/deck.hpp"
 
@@ -111,6 +112,8 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
 
   // Initial particles.
   init_.mode = d.string("particles.init.mode");
+  // An injection run fills the channel from the inlet: no initial particles unless asked for.
+  if (d.has("particles.inject") && !d.given("particles.init.mode")) init_.mode = "none";
   init_.solid_fraction = d.real("particles.init.solid_fraction");
   init_.count = d.has_value("particles.init.count") ? d.integer("particles.init.count") : -1;
   init_.region_lo = cfg_.lo, init_.region_hi = cfg_.hi;
@@ -240,6 +243,7 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
     dt_source_ = auto_source_ = "every particle frozen: no sub-steps";
   }
   vcase_ = d.has("particles.validation") ? d.string("particles.validation.case") : "none";
+  if (d.has("particles.inject")) read_inject(d);
   if (vcase_ != "none" && init_.mode != "list")
     d.fail("particles.validation.case", "validation cases need particles.init.mode = \"list\"");
   try {
@@ -254,6 +258,72 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   } catch (const std::invalid_argument& e) {
     d.fail("geometry.length", e.what());
   }
+}
+
+void ParticleModule::read_inject(const scene::Deck& d) {
+  if (!cfg_.remove_outside_x)
+    d.fail("particles.inject",
+           fmt::format("injection needs an open inlet and outlet along x: geometry.shape = "
+                       "\"{}\"{} has none (use a channel, duct or pipe, not periodic in x, with "
+                       "[fluid.inlet])",
+                       scene::to_string(geom_.shape), geom_.periodic[0] ? " periodic in x" : ""));
+  InjectSpec sp;
+  sp.solid_fraction = d.real("particles.inject.solid_fraction");
+  sp.rate = d.has_value("particles.inject.rate") ? d.real("particles.inject.rate") : -1.0;
+  sp.flux_weighted = d.string("particles.inject.sampling") == "flux";
+  sp.slab = d.has_value("particles.inject.slab") ? d.real("particles.inject.slab") : diameter_;
+  sp.start = d.real("particles.inject.start");
+  sp.max_attempts = d.integer("particles.inject.max_attempts");
+  sp.diameter = diameter_;
+  sp.polydispersity = polydispersity_;
+  sp.density = density_;
+  sp.seed = static_cast<std::uint64_t>(d.integer("simulation.seed"));
+  const bool has_v = d.has_value("particles.inject.velocity");
+  if (has_v && d.has("coupling"))
+    d.fail("particles.inject.velocity",
+           "is for decks without a fluid: with a [coupling] an injected particle gets the local "
+           "fluid velocity; remove the key");
+  if (!has_v && !d.has("fluid"))
+    d.fail("particles.inject",
+           "a deck without a fluid needs particles.inject.velocity (m/s): the velocity of the "
+           "injected particles, whose x component sets the flow rate Q = u_x × section and so "
+           "the rate φ Q / V_p");
+  const Real slab_max = 0.5 * geom_.length() - diameter_ * (1 + polydispersity_);
+  if (sp.slab > slab_max)
+    d.fail("particles.inject.slab",
+           fmt::format("slab = {:g} m is thicker than half the channel less a diameter ({:g} "
+                       "m); make it thinner",
+                       sp.slab, slab_max));
+  injector_ = std::make_unique<Injector>(sp, geom_);
+  if (has_v) {
+    const auto v = vec3_key(d, "particles.inject.velocity");
+    if (v[0] <= 0 && sp.rate <= 0)
+      d.fail("particles.inject.velocity",
+             fmt::format("u_x = {:g} m/s carries nothing through the inlet: the mean-flux rate "
+                         "would be {:g}; give u_x > 0 or particles.inject.rate",
+                         v[0], 0.0));
+    const int dim = geom_.dimension;
+    injector_->set_flow([v, dim](const double*, double* u) {
+      u[0] = v[0], u[1] = v[1], u[2] = dim == 3 ? v[2] : 0.0;
+    });
+  }
+}
+
+void ParticleModule::set_inlet_flow(InletFlow f) {
+  if (injector_) injector_->set_flow(std::move(f));
+}
+
+void ParticleModule::pre_step() {
+  if (!injector_) return;
+  if (injector_->inject(solver_->particles(), solver_->time()) > 0) solver_->request_rebuild();
+}
+
+void ParticleModule::save(io::State& s) const {
+  if (injector_) injector_->save(s, "particles/inject/");
+}
+
+void ParticleModule::load(const io::State& s) {
+  if (injector_) injector_->load(s, "particles/inject/");
 }
 
 void ParticleModule::generate(std::vector<InitialParticle>& out) const {
@@ -424,6 +494,8 @@ void ParticleModule::initialize() {
     st.add(static_cast<std::int64_t>(i), ps[i].x[0], ps[i].x[1], ps[i].x[2], ps[i].v[0], ps[i].v[1],
            cfg_.dimension == 3 ? ps[i].v[2] : 0.0, ps[i].r, density_, ps[i].flags);
   if (vcase_ != "none") probe_ = make_probe(vcase_, *solver_, restitution_);
+  if (injector_ && !injector_->has_flow())
+    throw std::logic_error("particles: [particles.inject] has no inlet flow (no coupling set it)");
   solver_->initialize();
   ke0_ = solver_->stats().kinetic_energy;
   if (probe_) probe_->update(*solver_);
@@ -497,6 +569,10 @@ void ParticleModule::series(scene::NamedValues& out) const {
   out.emplace_back("particles_wall_contacts", static_cast<double>(s.wall_contacts));
   out.emplace_back("particles_kinetic_energy", s.kinetic_energy);
   out.emplace_back("particles_max_speed", s.max_speed);
+  if (injector_) {
+    out.emplace_back("particles_injected", static_cast<double>(injector_->injected()));
+    out.emplace_back("particles_inject_delays", static_cast<double>(injector_->delays()));
+  }
 }
 
 void ParticleModule::report(Report& r) const {
@@ -539,7 +615,38 @@ void ParticleModule::report(Report& r) const {
   r.add("Verlet skin", cfg_.skin, "m");
   r.add("walls", static_cast<double>(cfg_.walls.size()), "-",
         cfg_.freeze_walls ? "freeze" : (cfg_.choice.wall_jkr ? "JKR" : "Hertz"));
+  if (injector_) report_inject(r);
   for (const auto& dg : diagnostics_) r.diagnostics.push_back(dg);
+}
+
+void ParticleModule::report_inject(Report& r) const {
+  const Injector& in = *injector_;
+  const InjectSpec& sp = in.spec();
+  const bool d3 = cfg_.dimension == 3;
+  r.add("injection: target solid fraction φ", sp.solid_fraction, "-",
+        d3 ? "volume fraction" : "area fraction of the circles");
+  if (!in.has_flow()) return;
+  const Injector::Rates q = in.compute_rates();
+  r.add("injection: flow rate Q through the inlet", q.Q, d3 ? "m³/s" : "m²/s",
+        "midpoint rule over the section; at run start from the flow then");
+  r.add("injection: rate", q.rate, "1/s",
+        sp.rate > 0 ? "deck (particles.inject.rate)" : "φ Q / V_p");
+  r.add("injection: mean particle measure V_p", in.mean_measure(), d3 ? "m³" : "m²",
+        d3 ? "sphere volume" : "circle area π d²/4");
+  r.add("injection: expected steady count φ V / V_p", in.expected_count(), "-");
+  r.add("injection: steady count by flux balance", q.steady_count, "-",
+        sp.flux_weighted ? "centres ≥ r from the walls: below φV/V_p"
+                         : "uniform rule: slow near-wall particles pile up");
+  r.add("injection: sampling", sp.flux_weighted ? 1.0 : 0.0, "-",
+        sp.flux_weighted ? "flux: cross-stream position with probability ∝ u_x"
+                         : "uniform over the section (near-wall pile-up)");
+  r.add("injection: slab", sp.slab, "m", "centres at x in [r, r + slab]");
+  r.add("injection: start", sp.start, "s");
+  if (q.Q <= 0)
+    r.refuse("particles.inject",
+             fmt::format("the inlet flow rate is {:g}: nothing is carried in; the fluid needs a "
+                         "drive along +x ([fluid.inlet])",
+                         q.Q));
 }
 
 void ParticleModule::check_health(long step) const {
@@ -571,6 +678,14 @@ void ParticleModule::results(scene::NamedValues& out) const {
   out.emplace_back("particles_rebuilds", static_cast<double>(solver_->rebuilds()));
   out.emplace_back("particles_steps", static_cast<double>(solver_->steps()));
   if (probe_) probe_->results(*solver_, out);
+  if (injector_) {
+    out.emplace_back("particles_injected", static_cast<double>(injector_->injected()));
+    out.emplace_back("particles_inject_delays", static_cast<double>(injector_->delays()));
+    out.emplace_back("particles_inject_due", injector_->due());
+    out.emplace_back("particles_inject_rate", injector_->rate());
+    out.emplace_back("particles_inject_flow_rate", injector_->flow_rate());
+    out.emplace_back("particles_inject_expected_count", injector_->expected_count());
+  }
 }
 
 double ParticleModule::memory_bytes() const {

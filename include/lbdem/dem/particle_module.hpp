@@ -1,5 +1,11 @@
 // The particle (DEM) module: reads [particles], owns a DemSolver, writes particles_*.vtp,
 // series, report and validation results. Tests reach the solver through dynamic_cast.
+// With [particles.inject] it owns an Injector too (injector.hpp): pre_step() inserts the
+// particles due at the inlet (rate × time since the last loop step, at the solver's time) and
+// asks the solver for a neighbour rebuild; the outlet removal is the solver's
+// remove_outside_x (open x ends). The inlet flow (velocity at a point) comes from the coupling
+// (set_inlet_flow, in its connect()) or, without a fluid, from particles.inject.velocity.
+// save()/load() write the injector's state under "particles/inject/".
 #pragma once
 #include <functional>
 #include <memory>
@@ -7,6 +13,7 @@
 #include <vector>
 
 #include "lbdem/dem/dem_solver.hpp"
+#include "lbdem/dem/injector.hpp"
 #include "lbdem/dem/time_step.hpp"
 #include "lbdem/scene/geometry.hpp"
 #include "lbdem/scene/module.hpp"
@@ -46,6 +53,8 @@ class ParticleModule : public scene::Module {
   std::string name() const override { return "particles"; }
   scene::Role role() const override { return scene::Role::kParticles; }
   void initialize() override;
+  /// Injection (when [particles.inject] is present): the particles due at the solver's time.
+  void pre_step() override;
   double dt() const override { return solver_ ? solver_->dt() : cfg_.dt; }
   void set_dt(double dt_s) override;
   void step() override;
@@ -56,6 +65,15 @@ class ParticleModule : public scene::Module {
   void results(scene::NamedValues& out) const override;
   double memory_bytes() const override;
   std::string progress_note() const override;
+  void save(io::State& s) const override;
+  void load(const io::State& s) override;
+
+  /// The fluid velocity (m/s) at a point (m) for the injector (rate, flux-weighted sampling,
+  /// the injected particle's velocity). The coupling sets it; it is first called at the first
+  /// pre_step() of the loop (and by report()). No-op without [particles.inject].
+  void set_inlet_flow(InletFlow f);
+  /// The injector, or null without [particles.inject].
+  const Injector* injector() const { return injector_.get(); }
 
   /// Attach forces the DEM does not know (fluid drag, ...). Its relaxation_time() enters the
   /// automatic step as the drag criterion (τ/5, physics.md §4.7); without a deck dt the step
@@ -76,6 +94,8 @@ class ParticleModule : public scene::Module {
 
  private:
   void generate(std::vector<InitialParticle>& out) const;
+  void read_inject(const scene::Deck& d);
+  void report_inject(Report& r) const;
 
   scene::Geometry geom_;
   DemConfig cfg_;
@@ -91,6 +111,7 @@ class ParticleModule : public scene::Module {
   std::vector<Diagnostic> diagnostics_;
   std::unique_ptr<DemSolver> solver_;
   std::shared_ptr<ValidationProbe> probe_;  // validation case (dem_probe.cpp)
+  std::unique_ptr<Injector> injector_;      // [particles.inject]
   Real ke0_ = 0;
 };
 
