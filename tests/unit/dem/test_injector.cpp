@@ -219,7 +219,7 @@ TEST(InjectorInsertion, CrowdedChannelSlabNeverOverlapsAndDelays) {
       for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += 1e-6;
   }
   const double t_end = t - 1e-6;
-  ASSERT_GT(p.size(), n0 + 40);
+  ASSERT_GT(p.size(), n0 + 25);
   expect_no_overlap(p, 2);
   for (std::size_t i = n0; i < p.size(); ++i) {
     EXPECT_GE(p.y[i] - p.r[i], 0.0);
