@@ -177,7 +177,10 @@ void declare_keys(scene::Schema& s) {
          "target solid fraction φ: volume fraction (3D), area fraction of the circles (2D). "
          "It sets the mean-flux rate f = φ Q / V_p, Q = ∫ u_x dA over the inlet section (2D: "
          "Q = ∫ u_x dy and V_p = π d²/4; polydisperse: the mean V_p): 6φUR²/d³ for a pipe, "
-         "φUH/(πd²/4) for a 2D channel of mean velocity U")
+         "φUH/(πd²/4) for a 2D channel of mean velocity U. Centres stay r from the walls, so "
+         "the non-adhesive steady count of the flux rule is below φV/V_p by the share of the "
+         "section within r of a wall, ≈ d/H in a 2D channel (lbdem check prints the "
+         "flux-balance count)")
       .required()
       .above(0)
       .below(0.74);
@@ -192,7 +195,8 @@ void declare_keys(scene::Schema& s) {
       .choices({"flux", "uniform"});
   s.real("particles.inject.slab", "m",
          "thickness of the insertion slab: centres x in [r, r + slab], so an injected particle "
-         "lies wholly inside the domain, its rear at most slab behind the inlet plane")
+         "lies wholly inside the domain, its rear edge between the inlet plane and slab "
+         "downstream of it")
       .above(0)
       .derived_default("particles.diameter");
   s.real("particles.inject.start", "s",
