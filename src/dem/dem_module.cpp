@@ -700,6 +700,7 @@ double ParticleModule::memory_bytes() const {
   const double vp = dim == 3 ? kPi / 6 * d * d * d : kPi / 4 * d * d;
   if (init_.mode == "lattice" || init_.mode == "random")
     n = init_.count >= 0 ? static_cast<double>(init_.count) : init_.solid_fraction * vol / vp;
+  if (injector_) n += injector_->expected_count();  // the steady count of the injection
   return n * (200.0 + 2 * 190.0);
 }
 
