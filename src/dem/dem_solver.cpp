@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "lbdem/analysis/kernels/union_find.hpp"
 #include "lbdem/dem/drag_kick.hpp"
 
 namespace lbdem::dem {
@@ -633,30 +634,20 @@ std::vector<std::int32_t> DemSolver::contacts_per_particle() const {
 }
 
 std::vector<std::int32_t> DemSolver::aggregate_labels() const {
-  // Union-find with path halving and union by smaller root id (physics.md §7).
-  const std::size_t n = p_.size();
-  std::vector<std::int32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](std::int32_t a) {
-    while (parent[static_cast<std::size_t>(a)] != a) {
-      parent[static_cast<std::size_t>(a)] =
-          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
-      a = parent[static_cast<std::size_t>(a)];
-    }
-    return a;
-  };
-  for (std::size_t k = 0; k < hist_.size(); ++k) {
-    if (!hist_[k].active) continue;
-    std::int32_t a = find(nl_.pi[k]), b = find(nl_.pj[k]);
-    if (a == b) continue;
-    if (p_.id[static_cast<std::size_t>(b)] < p_.id[static_cast<std::size_t>(a)]) std::swap(a, b);
-    parent[static_cast<std::size_t>(b)] = a;
-  }
-  std::vector<std::int32_t> label(n);
-  for (std::size_t i = 0; i < n; ++i)
-    label[i] = static_cast<std::int32_t>(
-        p_.id[static_cast<std::size_t>(find(static_cast<std::int32_t>(i)))]);
-  return label;
+  // Union-find over the active contacts, labelled by the smallest id (physics.md §7; the one
+  // implementation is analysis/kernels/union_find.hpp).
+  std::vector<std::array<std::int32_t, 2>> edges;
+  active_contacts(edges);
+  std::vector<std::int64_t> labels(p_.size()), scratch;
+  analysis::UnionFind uf;
+  analysis::component_min_labels(p_.size(), edges, p_.id.data(), uf, scratch, labels.data());
+  return std::vector<std::int32_t>(labels.begin(), labels.end());
+}
+
+void DemSolver::active_contacts(std::vector<std::array<std::int32_t, 2>>& out) const {
+  out.clear();
+  for (std::size_t k = 0; k < hist_.size(); ++k)
+    if (hist_[k].active) out.push_back({nl_.pi[k], nl_.pj[k]});
 }
 
 DemSolver::PairProbe DemSolver::probe_pair(std::int64_t id_a, std::int64_t id_b) const {

@@ -121,6 +121,9 @@ class DemSolver {
   std::vector<std::int32_t> contacts_per_particle() const;
   /// Aggregate label per slot: smallest id of its connected component of active contacts.
   std::vector<std::int32_t> aggregate_labels() const;
+  /// Slot pairs (i, j) of the active particle-particle contacts (JKR: history flag set, i.e.
+  /// δ above the break overlap; Hertz: δ > 0), in contact-array order (the analysis' graph).
+  void active_contacts(std::vector<std::array<std::int32_t, 2>>& out) const;
 
   // Validation probes (cheap, by search): contact between particles with ids a and b.
   struct PairProbe {
