@@ -10,6 +10,12 @@ if(LBDEM_WITH_FLUID AND LBDEM_WITH_DEM)
 else()
   set(LBDEM_WITH_COUPLING OFF)
 endif()
+# The in-run analysis (aggregates, crossings, profiles, Δp) measures particles: needs the DEM.
+option(LBDEM_WITH_ANALYSIS "Build the analysis module (needs the DEM)" ON)
+if(LBDEM_WITH_ANALYSIS AND NOT LBDEM_WITH_DEM)
+  message(STATUS "LBDEM_WITH_ANALYSIS needs LBDEM_WITH_DEM: the analysis is not built")
+  set(LBDEM_WITH_ANALYSIS OFF)
+endif()
 option(LBDEM_BUILD_TESTS "Build the GoogleTest suites" ON)
 set(LBDEM_NATIVE ON CACHE BOOL "Compile for the host CPU (-march=native)")
 
@@ -39,7 +45,8 @@ target_compile_definitions(lbdem_options INTERFACE
   LBDEM_VERSION="${PROJECT_VERSION}"
   $<$<BOOL:${LBDEM_WITH_FLUID}>:LBDEM_WITH_FLUID=1>
   $<$<BOOL:${LBDEM_WITH_DEM}>:LBDEM_WITH_DEM=1>
-  $<$<BOOL:${LBDEM_WITH_COUPLING}>:LBDEM_WITH_COUPLING=1>)
+  $<$<BOOL:${LBDEM_WITH_COUPLING}>:LBDEM_WITH_COUPLING=1>
+  $<$<BOOL:${LBDEM_WITH_ANALYSIS}>:LBDEM_WITH_ANALYSIS=1>)
 
 add_subdirectory(src)
 

@@ -17,13 +17,17 @@ endif()
 if(LBDEM_WITH_COUPLING)
   add_subdirectory(coupling)
 endif()
+if(LBDEM_WITH_ANALYSIS)
+  add_subdirectory(analysis)
+endif()
 
 add_library(lbdem_scene STATIC scene/simulation.cpp scene/schema.cpp scene/modules.cpp
   scene/progress.cpp $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/coupled_bench.cpp>)
 target_link_libraries(lbdem_scene PUBLIC lbdem_core lbdem_io
   $<$<BOOL:${LBDEM_WITH_FLUID}>:lbdem_fluid>
   $<$<BOOL:${LBDEM_WITH_DEM}>:lbdem_dem>
-  $<$<BOOL:${LBDEM_WITH_COUPLING}>:lbdem_coupling>)
+  $<$<BOOL:${LBDEM_WITH_COUPLING}>:lbdem_coupling>
+  $<$<BOOL:${LBDEM_WITH_ANALYSIS}>:lbdem_analysis>)
 target_link_libraries(lbdem_scene PRIVATE VTK::CommonCore)
 
 add_executable(lbdem app/main.cpp)

@@ -25,6 +25,12 @@ if(LBDEM_WITH_COUPLING)
   add_subdirectory(unit/coupling)
   add_subdirectory(validation/coupling)
 endif()
+if(LBDEM_WITH_ANALYSIS)
+  add_subdirectory(unit/analysis)
+  if(LBDEM_WITH_COUPLING)
+    add_subdirectory(validation/analysis)
+  endif()
+endif()
 
 # End-to-end command-line checks (exit codes, messages, output folder, threads).
 find_program(LBDEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
       "bench", "benchmarks: MLUPS vs bandwidth roofline, particle-steps/s, coupled step");
   std::vector<std::string> bench_names;
   for (const auto& m : scene::module_registry()) bench_names.push_back(m.bench_name);
-  bench->add_option("what", what, "fluid | dem | coupled")
+  bench->add_option("what", what, "fluid | dem | coupled | analysis")
       ->required()
       ->check(CLI::IsMember(bench_names));
   bench->add_flag("--json", bopt.json, "one JSON object per line");

@@ -183,6 +183,10 @@ class FluidModule final : public scene::Module, public FluidPort {
     u[0] = developed_at(xi[1], xi[2], c_.u_mean);
     return true;
   }
+  double measured_pressure_drop(const std::vector<double>& rho) const override {
+    return pressure_drop(rho) * units_.pressure();
+  }
+  double analytic_pressure_drop() const override { return analytic_dp() * units_.pressure(); }
   double memory_bytes() const override {
     if (solver_) return solver_->memory_bytes();
     const double nodes = double(c_.n[0] + 8) * (c_.n[1] + 2) * (L::D == 3 ? c_.n[2] + 2 : 1);

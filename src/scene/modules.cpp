@@ -10,6 +10,9 @@
 #if LBDEM_WITH_COUPLING
 #include "lbdem/coupling/coupling_module.hpp"
 #endif
+#if LBDEM_WITH_ANALYSIS
+#include "lbdem/analysis/analysis_module.hpp"
+#endif
 
 namespace lbdem::scene {
 
@@ -39,6 +42,14 @@ std::vector<ModuleEntry> build_registry() {
   cpl.bench = run_coupled_bench;
 #endif
   r.push_back(cpl);
+  ModuleEntry ana{
+      "analysis", {"analysis"}, false,      "-DLBDEM_WITH_DEM=ON -DLBDEM_WITH_ANALYSIS=ON",
+      nullptr,    nullptr,      "analysis", nullptr};
+#if LBDEM_WITH_ANALYSIS
+  ana.compiled = true, ana.declare_keys = analysis::declare_keys;
+  ana.make = analysis::make_module, ana.bench = analysis::run_bench;
+#endif
+  r.push_back(ana);
   return r;
 }
 

@@ -236,14 +236,16 @@ int run(const Deck& deck, const RunOptions& opt) {
   io::write_atomically(dir / "deck.resolved.toml", deck.to_toml());
   write_run_json(dir, deck, report, scene, st);
 
+  for (Module* m : scene.all()) m->set_output_dir(dir);
   scene.initialize();
 
   io::PvdSeries pvd(dir / "run.pvd");
   io::CsvSeries csv(dir / "series.csv");
   long frame = 0;
   auto write_frame = [&](double t) {
-    // Fluid first: ParaView numbers the blocks in the order the parts first appear.
-    for (Module* m : {scene.fluid.get(), scene.particles.get()}) {
+    // Fluid first: ParaView numbers the blocks in the order the parts first appear. The
+    // analysis rewrites its tables (no frame files).
+    for (Module* m : {scene.fluid.get(), scene.particles.get(), scene.analysis.get()}) {
       if (!m) continue;
       for (const auto& file : m->write_frame(dir, frame))
         pvd.add(t, m == scene.fluid.get() ? 0 : 1, file, m->name());
@@ -308,11 +310,13 @@ int run(const Deck& deck, const RunOptions& opt) {
       fmt::print(stderr, "lbdem: could not write the last snapshot: {}\n", w.what());
     }
     csv.write();
+    for (Module* m : scene.all()) m->finish();
     write_run_json(dir, deck, report, scene, st);
     return kExitWatchdog;
   }
   progress.finish();
   csv.write();
+  for (Module* m : scene.all()) m->finish();
   st.status = "completed";
   st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   for (Module* m : scene.all()) m->results(st.results);

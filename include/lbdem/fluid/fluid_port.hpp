@@ -45,6 +45,13 @@ class FluidPort {
   /// The developed (analytic) velocity of the drive at ξ = position/dx, lattice units;
   /// false when the scene has none (box, Taylor–Green).
   virtual bool analytic_velocity(const double xi[3], double u[3]) const = 0;
+  /// Pa: the pressure drop the fluid measures (series.csv "pressure_drop": between its two
+  /// measurement planes, scaled to the geometry length, physics.md §2.6) from ρ/ρ_f as fields()
+  /// gives it (so a caller that has the fields does not pay for them twice).
+  virtual double measured_pressure_drop(const std::vector<double>& rho) const = 0;
+  /// Pa: the pressure drop of the developed flow of the drive over the geometry length; 0 when
+  /// there is no closed form.
+  virtual double analytic_pressure_drop() const = 0;
 };
 
 }  // namespace lbdem::fluid

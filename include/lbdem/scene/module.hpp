@@ -29,7 +29,7 @@ enum class Role { kParticles, kCoupling, kFluid, kAnalysis };
 class Module {
  public:
   virtual ~Module() = default;
-  virtual std::string name() const = 0;  ///< "fluid", "particles", "coupling"
+  virtual std::string name() const = 0;  ///< "fluid", "particles", "coupling", "analysis"
   virtual Role role() const = 0;
   /// Called once every module of the scene exists, before report() and initialize(): a
   /// module that joins others (the coupling) finds them here.
@@ -68,6 +68,12 @@ class Module {
   /// Restart: read back what save() wrote; called after initialize(), replacing its state.
   /// Throws io::StateError on a missing or mismatched entry.
   virtual void load(const io::State& /*s*/) {}
+  /// The run folder, called by run() before initialize(): for a module that writes files of
+  /// its own (the analysis' CSV tables) besides the frames.
+  virtual void set_output_dir(const std::filesystem::path& /*dir*/) {}
+  /// Called once after the last loop step (completed, or stopped by the watchdog): write what
+  /// is still unwritten.
+  virtual void finish() {}
 };
 
 }  // namespace lbdem::scene

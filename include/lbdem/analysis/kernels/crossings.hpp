@@ -144,18 +144,29 @@ class CrossingCounter {
   const std::vector<double>& com() const { return com_; }
 
  private:
+  /// Minimum image of a displacement along a periodic x (|dx| < 3L/2: positions are wrapped
+  /// at every neighbour rebuild, and a particle moves far less than L between two steps).
   double image(double dx) const {
-    return cfg_.periodic ? dx - cfg_.length * std::nearbyint(dx / cfg_.length) : dx;
+    if (!cfg_.periodic) return dx;
+    const double L = cfg_.length;
+    return dx > 0.5 * L ? dx - L : dx < -0.5 * L ? dx + L : dx;
   }
+  /// X into [lo, lo + L) (X is within a length of that range: a centre of mass is taken near
+  /// a member, and members are wrapped at every neighbour rebuild).
   double wrap(double X) const {
     if (!cfg_.periodic) return X;
-    const double L = cfg_.length;
-    X -= L * std::floor((X - cfg_.lo) / L);
-    return X >= cfg_.lo + L ? X - L : X;
+    const double lo = cfg_.lo, L = cfg_.length;
+    while (X < lo) X += L;
+    while (X >= lo + L) X -= L;
+    return X;
   }
   /// The image of plane x_k nearest to X (periodic); x_k itself otherwise.
   double plane_near(double xk, double X) const {
-    return cfg_.periodic ? xk + cfg_.length * std::nearbyint((X - xk) / cfg_.length) : xk;
+    if (!cfg_.periodic) return xk;
+    const double L = cfg_.length;
+    while (X - xk > 0.5 * L) xk += L;
+    while (X - xk < -0.5 * L) xk -= L;
+    return xk;
   }
   /// Do X_prev and the previous centres of mass of the components the members came from lie
   /// on both sides of P?
