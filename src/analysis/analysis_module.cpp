@@ -543,12 +543,13 @@ void AnalysisModule::report(Report& r) const {
   r.add("analysis width W", W_, "m", geom_.shape == scene::Shape::kPipe ? "2R" : "height");
   r.add("analysis length L/W", L_ / W_, "-");
   r.add("analysis planes", double(planes_.size()), "-");
-  r.add("analysis interval", c_.every > 0 ? c_.every : dt_loop_, "s",
+  const double loop_dt = fluid_module_ ? fluid_module_->dt() : pm_ ? pm_->dt() : 0.0;
+  r.add("analysis interval", c_.every > 0 ? c_.every : loop_dt, "s",
         c_.every > 0 ? "analysis.every" : "every loop step");
   if (c_.ideal > 0) r.add("ideal N_tot φV/V_p", c_.ideal, "-", "particles.inject");
   if (c_.reference > 0) r.add("reference N_tot", c_.reference, "-", "analysis.reference_count");
   if (!std::isnan(c_.inlet_u) && c_.every > 0) {
-    const double d = pm_ ? 2 * pm_->solver().config().max_radius : 0;
+    const double d = pm_ ? 2 * pm_->config().max_radius : 0;
     const double move = c_.inlet_u * c_.every;
     if (d > 0 && move > 0.25 * d)
       r.warn("analysis.every",
