@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
-project(lbdem VERSION 0.1.0 LANGUAGES CXX)
+# C: FindHDF5 probes the HDF5 C library with a C test program (no C sources in lbdem).
+project(lbdem VERSION 0.1.0 LANGUAGES C CXX)
 
 # Modules: a module that is switched off is not compiled and the binary does not know it.
 option(LBDEM_WITH_FLUID "Build the lattice Boltzmann fluid module" ON)
@@ -27,6 +28,9 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+# Checkpoints: the serial HDF5 C library (Debian libhdf5-dev), never the MPI variant.
+set(HDF5_PREFER_PARALLEL FALSE)
+find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_library(lbdem_options INTERFACE)
 target_compile_options(lbdem_options INTERFACE -Wall -Wextra -Wpedantic

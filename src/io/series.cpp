@@ -3,10 +3,13 @@
 // (std::to_chars), so a time or a series value survives the round trip exactly.
 #include "lbdem/io/series.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <stdexcept>
 
 #include "lbdem/io/atomic_file.hpp"
+#include "lbdem/io/state.hpp"
 
 namespace lbdem::io {
 namespace {
@@ -133,6 +136,55 @@ void CsvSeries::write() const {
     text += '\n';
   }
   write_atomically(path_, text);
+}
+
+void PvdSeries::save(State& s, const std::string& prefix, std::size_t n) const {
+  n = std::min(n, entries_.size());
+  std::vector<double> t(n);
+  std::vector<std::int32_t> part(n);
+  std::vector<std::string> file(n), name(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    t[i] = entries_[i].time;
+    part[i] = entries_[i].part;
+    file[i] = entries_[i].file;
+    name[i] = entries_[i].name;
+  }
+  s.put(prefix + "pvd_time", std::move(t));
+  s.put(prefix + "pvd_part", std::move(part));
+  s.put(prefix + "pvd_file", std::move(file));
+  s.put(prefix + "pvd_name", std::move(name));
+}
+
+void PvdSeries::load(const State& s, const std::string& prefix) {
+  const auto& t = s.get<double>(prefix + "pvd_time");
+  const auto& part = s.get<std::int32_t>(prefix + "pvd_part", t.size());
+  const auto& file = s.get<std::string>(prefix + "pvd_file", t.size());
+  const auto& name = s.get<std::string>(prefix + "pvd_name", t.size());
+  entries_.clear();
+  for (std::size_t i = 0; i < t.size(); ++i) entries_.push_back({t[i], part[i], file[i], name[i]});
+}
+
+void CsvSeries::save(State& s, const std::string& prefix, std::size_t n) const {
+  n = std::min(n, rows_.size());
+  std::vector<double> flat;
+  flat.reserve(n * names_.size());
+  for (std::size_t r = 0; r < n; ++r) flat.insert(flat.end(), rows_[r].begin(), rows_[r].end());
+  s.put(prefix + "series_names", names_);
+  s.put(prefix + "series_values", std::move(flat));
+}
+
+void CsvSeries::load(const State& s, const std::string& prefix) {
+  const auto& names = s.get<std::string>(prefix + "series_names");
+  const auto& flat = s.get<double>(prefix + "series_values");
+  if (names.empty() ? !flat.empty() : flat.size() % names.size() != 0)
+    throw StateError("checkpoint entry '" + prefix + "series_values' has " +
+                     std::to_string(flat.size()) + " values, not a multiple of the " +
+                     std::to_string(names.size()) + " columns");
+  names_ = names;
+  rows_.clear();
+  for (std::size_t k = 0; k < flat.size(); k += names.size())
+    rows_.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(k),
+                       flat.begin() + static_cast<std::ptrdiff_t>(k + names.size()));
 }
 
 }  // namespace lbdem::io

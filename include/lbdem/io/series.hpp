@@ -8,6 +8,8 @@
 
 namespace lbdem::io {
 
+class State;
+
 /// A ParaView .pvd collection: one <DataSet> per (time, part, file).
 class PvdSeries {
  public:
@@ -17,6 +19,11 @@ class PvdSeries {
   void add(double time_s, int part, const std::string& file_relative, const std::string& name = {});
   void write() const;  ///< atomically rewrite the .pvd
   std::size_t size() const { return entries_.size(); }
+  /// Checkpoint: the first `n` entries under prefix + "pvd_*" (a restart rewrites run.pvd with
+  /// exactly these and continues from there: no gap, no duplicate).
+  void save(State& s, const std::string& prefix, std::size_t n) const;
+  /// Replace the entries by those save() wrote. Throws StateError.
+  void load(const State& s, const std::string& prefix);
 
  private:
   struct Entry {
@@ -36,6 +43,11 @@ class CsvSeries {
   void add(const std::vector<std::pair<std::string, double>>& row);
   void write() const;  ///< atomically rewrite the file with all rows so far
   std::size_t rows() const { return rows_.size(); }
+  /// Checkpoint: the header and the first `n` rows under prefix + "series_*" (values stored
+  /// bitwise, so the rewritten file has the same bytes).
+  void save(State& s, const std::string& prefix, std::size_t n) const;
+  /// Replace header and rows by those save() wrote. Throws StateError.
+  void load(const State& s, const std::string& prefix);
 
  private:
   std::filesystem::path path_;

@@ -25,3 +25,6 @@ if(LBDEM_SYSTEM_PYTHON)
                    ${CMAKE_CURRENT_BINARY_DIR}/output_tools)
   set_tests_properties(test_output_tools PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+
+# HDF5 checkpoints: State round trip, refusals (truncated, corrupt, other version, missing entry)
+lbdem_add_test(test_checkpoint SOURCES test_checkpoint.cpp LIBS lbdem_io HDF5::HDF5 LABEL unit)
