@@ -18,7 +18,7 @@ if(LBDEM_WITH_COUPLING)
   add_subdirectory(coupling)
 endif()
 
-add_library(lbdem_scene STATIC scene/simulation.cpp scene/schema.cpp scene/modules.cpp
+add_library(lbdem_scene STATIC scene/simulation.cpp scene/restart.cpp scene/schema.cpp scene/modules.cpp
   scene/progress.cpp $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/coupled_bench.cpp>)
 target_link_libraries(lbdem_scene PUBLIC lbdem_core lbdem_io
   $<$<BOOL:${LBDEM_WITH_FLUID}>:lbdem_fluid>

@@ -24,6 +24,7 @@ endif()
 if(LBDEM_WITH_COUPLING)
   add_subdirectory(unit/coupling)
   add_subdirectory(validation/coupling)
+  add_subdirectory(validation/restart)
 endif()
 
 # End-to-end command-line checks (exit codes, messages, output folder, threads).

@@ -1,4 +1,14 @@
 // lbdem command line: check | run | bench | keys.
+//
+// Exit codes (core/error.hpp):
+//   0  ok (a run that reached its end, a check that passed)
+//   1  unexpected error (I/O, internal)
+//   2  invalid deck or command line; a checkpoint that cannot be used for --restart (missing,
+//      truncated or corrupt, another format version, written by another deck, beyond the end)
+//   3  refused: settings outside the stable/valid range, the run did not start
+//   4  watchdog: the run went unstable and was stopped (last frame written)
+//   5  interrupted: SIGINT/SIGTERM; the current step completed, series.csv, a last frame and a
+//      checkpoint were written (run.json status "interrupted"): continue with --restart
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -13,7 +23,8 @@ using namespace lbdem;
 
 namespace {
 
-int do_check(const std::string& deck_path, const std::vector<std::string>& sets) {
+int do_check(const std::string& deck_path, const std::vector<std::string>& sets,
+             const std::string& restart) {
   const scene::Deck deck = scene::Deck::from_file(deck_path, scene::full_schema(), sets);
   const Report r = scene::check(deck);
   fmt::print("lbdem check {}\n", deck_path);
@@ -34,6 +45,14 @@ int do_check(const std::string& deck_path, const std::vector<std::string>& sets)
     fmt::print(stderr, "lbdem check: refused — this deck would not run\n");
     return kExitRefused;
   }
+  if (!restart.empty()) {
+    const std::string why = scene::restart_mismatch(deck, restart);
+    if (!why.empty()) {
+      fmt::print(stderr, "REFUSED: --restart: {}\n", why);
+      return kExitDeck;
+    }
+    fmt::print("restart: {} fits this deck\n", restart);
+  }
   fmt::print("lbdem check: ok ({} warning{})\n", warnings, warnings == 1 ? "" : "s");
   return kExitOk;
 }
@@ -50,6 +69,8 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "validate a deck and print derived numbers; no run");
   check->add_option("deck", deck_path, "TOML deck")->required()->check(CLI::ExistingFile);
   check->add_option("--set", sets, "override a key: --set fluid.tau=0.8 (repeatable)");
+  std::string check_restart;
+  check->add_option("--restart", check_restart, "also say whether this checkpoint fits the deck");
 
   scene::RunOptions ropt;
   bool quiet = false;
@@ -60,6 +81,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 4096));
   run->add_option("--out", ropt.out_dir, "output folder (default: out/<deck name>)");
   run->add_flag("--quiet", quiet, "no progress line");
+  run->add_option("--restart", ropt.restart,
+                  "continue from a checkpoint written by this deck (simulation.end_time/steps and "
+                  "[output] may change)");
 
   BenchOptions bopt;
   std::string what;
@@ -84,7 +108,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*check) return do_check(deck_path, sets);
+    if (*check) return do_check(deck_path, sets, check_restart);
     if (*run) {
       ropt.progress = !quiet;
       const scene::Deck deck = scene::Deck::from_file(deck_path, scene::full_schema(), sets);

@@ -22,6 +22,7 @@
 #include "lbdem/coupling/kernels/stress.hpp"
 #include "lbdem/dem/particle_module.hpp"
 #include "lbdem/fluid/fluid_port.hpp"
+#include "lbdem/io/state.hpp"
 #include "lbdem/scene/deck.hpp"
 #include "lbdem/scene/geometry.hpp"
 
@@ -127,6 +128,8 @@ class CouplingModule final : public scene::Module {
   std::string progress_note() const override {
     return c_.two_way ? fmt::format("ε_min={:.3f}", eps_min_seen_) : std::string{};
   }
+  void save(io::State& s) const override;
+  void load(const io::State& s) override;
 
   // --- used by FluidForce
   void refresh_cache(const dem::ParticleStore& p);
@@ -659,6 +662,62 @@ void CouplingModule::exchange() {
     }
     defect_ = std::sqrt(num);  // N: |F_on_fluid + F_on_particles|
   }
+}
+
+// ------------------------------------------------------------------ checkpoint
+
+// What the coupling carries from one fluid step to the next: the hook epochs and slot orders
+// (they decide whether the DEM keeps its hook arrays), the diagnostics of series.csv and their
+// warned-once flag, hold_suspension's gradient, and — when the fluid is frozen (one-way steady
+// or analytic) — the node fields computed once. Everything else is rebuilt at every fluid step
+// (node fields, interpolation cache, deposit) or is a pure function of the positions (kernel
+// stencils: recomputed after a restart, same bits). The exchange fields belong to the fluid.
+void CouplingModule::save(io::State& s) const {
+  s.put("coupling/counters",
+        std::vector<std::int64_t>{epoch_, add_epoch_, drag_epoch_, add_rebuilds_, drag_rebuilds_,
+                                  clamps_, develop_steps_});
+  s.put("coupling/flags",
+        std::vector<std::uint8_t>{drag_static_, warned_clamp_, fields_static_, ready_});
+  s.put("coupling/diagnostics",
+        std::vector<double>{eps_min_seen_, coupling_number_, defect_, develop_change_,
+                            particle_force_[0], particle_force_[1], particle_force_[2]});
+  s.put("coupling/hold", std::vector<double>(hold_, hold_ + 3));
+  s.put("coupling/particle_acceleration", std::vector<double>(g_cpl_, g_cpl_ + 3));
+  s.put("coupling/wall_s", std::vector<double>{wall_fields_, wall_hooks_, wall_exchange_});
+  if (fields_static_) {
+    s.put("coupling/static/fields", fields_);
+    s.put("coupling/static/rho", rho_);
+    s.put("coupling/static/u", u_);
+  }
+}
+
+void CouplingModule::load(const io::State& s) {
+  const auto& c = s.get<std::int64_t>("coupling/counters", 7);
+  epoch_ = c[0], add_epoch_ = c[1], drag_epoch_ = c[2], add_rebuilds_ = c[3];
+  drag_rebuilds_ = c[4], clamps_ = c[5], develop_steps_ = c[6];
+  const auto& f = s.get<std::uint8_t>("coupling/flags", 4);
+  drag_static_ = f[0] != 0, warned_clamp_ = f[1] != 0;
+  if ((f[2] != 0) != fields_static_)
+    throw io::StateError("checkpoint entry 'coupling/flags': the fluid field was " +
+                         std::string(f[2] ? "frozen" : "stepped") + " in the checkpoint, " +
+                         (fields_static_ ? "frozen" : "stepped") + " in this run");
+  ready_ = f[3] != 0;
+  const auto& d = s.get<double>("coupling/diagnostics", 7);
+  eps_min_seen_ = d[0], coupling_number_ = d[1], defect_ = d[2], develop_change_ = d[3];
+  for (int a = 0; a < 3; ++a) particle_force_[a] = d[4 + a];
+  const auto& h = s.get<double>("coupling/hold", 3);
+  const auto& g = s.get<double>("coupling/particle_acceleration", 3);
+  for (int a = 0; a < 3; ++a) hold_[a] = h[a], g_cpl_[a] = g[a];
+  const auto& w = s.get<double>("coupling/wall_s", 3);
+  wall_fields_ = w[0], wall_hooks_ = w[1], wall_exchange_ = w[2];
+  if (fields_static_) {
+    fields_ = s.get<double>("coupling/static/fields", fields_.size());
+    rho_ = s.get<double>("coupling/static/rho", rho_.size());
+    u_ = s.get<double>("coupling/static/u", u_.size());
+  }
+  // Rebuilt at the next use (pre_step invalidates the cache anyway).
+  cache_ok_ = false;
+  stencil_steps_ = stencil_rebuilds_ = -1;
 }
 
 // ------------------------------------------------------------------ diagnostics

@@ -4,6 +4,7 @@ add_library(lbdem_dem STATIC
   dem_module.cpp
   dem_probe.cpp
   dem_solver.cpp
+  dem_state.cpp
   neighbor_list.cpp
   particle_store.cpp
   time_step.cpp)

@@ -11,6 +11,7 @@
 #include "lbdem/core/error.hpp"
 #include "lbdem/dem/counter_rng.hpp"
 #include "lbdem/dem/particle_module.hpp"
+#include "lbdem/io/state.hpp"
 #include "lbdem/io/vtk_writers.hpp"
 #include "lbdem/scene/deck.hpp"
 
@@ -586,6 +587,18 @@ double ParticleModule::memory_bytes() const {
   if (init_.mode == "lattice" || init_.mode == "random")
     n = init_.count >= 0 ? static_cast<double>(init_.count) : init_.solid_fraction * vol / vp;
   return n * (200.0 + 2 * 190.0);
+}
+
+void ParticleModule::save(io::State& s) const {
+  const std::string prefix = name() + "/";
+  solver_->save(s, prefix);
+  s.put_scalar(prefix + "kinetic_energy_initial", ke0_);
+}
+
+void ParticleModule::load(const io::State& s) {
+  const std::string prefix = name() + "/";
+  solver_->load(s, prefix);
+  ke0_ = s.scalar(prefix + "kinetic_energy_initial");
 }
 
 std::string ParticleModule::progress_note() const {

@@ -14,6 +14,7 @@
 #include "lbdem/fluid/fluid_port.hpp"
 #include "lbdem/fluid/fluid_solver.hpp"
 #include "lbdem/fluid/inspect.hpp"
+#include "lbdem/io/state.hpp"
 #include "lbdem/io/vtk_writers.hpp"
 #include "lbdem/lattice/d2q9.hpp"
 #include "lbdem/lattice/d3q19.hpp"
@@ -278,6 +279,45 @@ class FluidModule final : public scene::Module, public FluidPort {
         c_.watchdog_u));
   }
   void results(scene::NamedValues& out) const override;
+
+  // Checkpoint: the populations (the second lattice is overwritten by the next sweep before it
+  // is read), the step counter, the frozen flag, the initial mass (results) and the exchange
+  // fields the coupling wrote for the next sweep.
+  void save(io::State& s) const override {
+    std::vector<double> f;
+    solver_->save_populations(f);
+    s.put("fluid/f", std::move(f));
+    s.put_scalar("fluid/steps", std::int64_t{steps_});
+    s.put("fluid/frozen", std::vector<std::uint8_t>{frozen_});
+    s.put_scalar("fluid/mass_initial", mass0_);
+    if (exchange_) {
+      const ExchangeFields& x = *exchange_;
+      s.put("fluid/exchange/eps", x.eps);
+      s.put("fluid/exchange/kb", x.kb);
+      s.put("fluid/exchange/fx", x.fx);
+      s.put("fluid/exchange/fy", x.fy);
+      s.put("fluid/exchange/fz", x.fz);
+    }
+  }
+  void load(const io::State& s) override {
+    const Index nbox = Index(c_.n[0]) * c_.n[1] * c_.n[2];
+    solver_->load_populations(s.get<double>("fluid/f", std::size_t(L::Q) * std::size_t(nbox)));
+    steps_ = s.integer("fluid/steps");
+    frozen_ = s.get<std::uint8_t>("fluid/frozen", 1)[0] != 0;
+    mass0_ = s.scalar("fluid/mass_initial");
+    if (s.has("fluid/exchange/eps") != bool(exchange_))
+      throw io::StateError(exchange_ ? "checkpoint has no two-way exchange fields (fluid/exchange)"
+                                     : "checkpoint has two-way exchange fields, this deck none");
+    if (exchange_) {
+      ExchangeFields& x = *exchange_;
+      const auto n = std::size_t(nbox);
+      x.eps = s.get<double>("fluid/exchange/eps", n);
+      x.kb = s.get<double>("fluid/exchange/kb", n);
+      x.fx = s.get<double>("fluid/exchange/fx", n);
+      x.fy = s.get<double>("fluid/exchange/fy", n);
+      x.fz = s.get<double>("fluid/exchange/fz", n);
+    }
+  }
 
   // for tests (inspect.hpp)
   const Solver& solver() const { return *solver_; }

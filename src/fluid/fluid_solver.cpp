@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 
 #include "lbdem/fluid/boundary.hpp"
 #include "lbdem/fluid/collision.hpp"
@@ -224,6 +225,31 @@ class SolverImpl final : public Solver {
     for (const Health& h : first)
       if (!h.ok) return h;
     return Health{};
+  }
+
+  void save_populations(std::vector<double>& f) const override {
+    const Index nbox = Index(nx_) * ny_ * nz_;
+    f.resize(std::size_t(Q) * std::size_t(nbox));
+#pragma omp parallel for schedule(static) if (parallel_)
+    for (Index bi = 0; bi < nbox; ++bi) {
+      const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
+      const Index n = node(i, j, k);
+      for (int q = 0; q < Q; ++q) f[std::size_t(q * nbox + bi)] = double(a_[q * stride_ + n]);
+    }
+  }
+
+  void load_populations(const std::vector<double>& f) override {
+    const Index nbox = Index(nx_) * ny_ * nz_;
+    if (f.size() != std::size_t(Q) * std::size_t(nbox))
+      throw std::invalid_argument("populations: " + std::to_string(f.size()) + " values, the " +
+                                  "lattice needs " + std::to_string(Q * nbox));
+#pragma omp parallel for schedule(static) if (parallel_)
+    for (Index bi = 0; bi < nbox; ++bi) {
+      const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
+      const Index n = node(i, j, k);
+      for (int q = 0; q < Q; ++q) a_[q * stride_ + n] = T(f[std::size_t(q * nbox + bi)]);
+    }
+    fill_slots(a_);
   }
 
   std::uint64_t fingerprint() const override {

@@ -36,6 +36,19 @@ void declare_common_keys(Schema& s) {
       .derived_default("end / 100");
   s.boolean("output.vtk", "write VTK frames (fluid_*.vti, particles_*.vtp, run.pvd)")
       .fallback(true);
+  s.real("output.checkpoint_every", "s",
+         "simulated time between checkpoints (rounded to whole loop steps; give this or "
+         "checkpoint_steps); none by default")
+      .above(0);
+  s.integer("output.checkpoint_steps", "-",
+            "loop steps between checkpoints (instead of checkpoint_every); none by default")
+      .at_least(1);
+  s.boolean("output.checkpoint_at_end", "write a checkpoint when the run reaches its end")
+      .fallback(true);
+  s.string("output.checkpoint_file",
+           "checkpoint file name in the output folder; each checkpoint replaces the previous "
+           "one atomically (continue with lbdem run DECK --restart FILE)")
+      .fallback(std::string("checkpoint.h5"));
   declare_geometry_keys(s);
 }
 

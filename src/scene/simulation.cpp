@@ -11,17 +11,22 @@
 #include <Eigen/Core>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <optional>
 
 #include "lbdem/core/error.hpp"
 #include "lbdem/io/atomic_file.hpp"
+#include "lbdem/io/checkpoint.hpp"
 #include "lbdem/io/series.hpp"
+#include "lbdem/io/state.hpp"
 #include "lbdem/scene/geometry.hpp"
 #include "lbdem/scene/module.hpp"
 #include "lbdem/scene/progress.hpp"
 #include "lbdem/scene/registry.hpp"
+#include "restart.hpp"
 
 namespace lbdem::scene {
 
@@ -210,6 +215,32 @@ void Scene::step() {
   if (analysis) analysis->step();
 }
 
+namespace {
+
+/// Loop state a checkpoint carries besides the modules'. "Scheduled" output is what an
+/// uninterrupted run writes too; the row and frame forced at the last step (or at a stop
+/// signal) are not scheduled, and a restart drops them, so that the continued series.csv and
+/// run.pvd are those of the uninterrupted run, byte for byte.
+struct LoopState {
+  long frame = 0;              ///< next frame number
+  long sched_frame = 0;        ///< frame number after the last scheduled frame
+  std::size_t sched_pvd = 0;   ///< run.pvd entries after the last scheduled frame
+  std::size_t sched_rows = 0;  ///< series.csv rows after the last scheduled row
+  double next_frame = 0, next_series = 0;
+  double wall_before = 0;  ///< s, wall time of the runs before this restart
+};
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+/// Next output time after t for interval `every` (a restart whose [output] changed it).
+double next_after(double t, double every) {
+  return every * (std::floor(t / every * (1 + 1e-12)) + 1);
+}
+
+}  // namespace
+
 int run(const Deck& deck, const RunOptions& opt) {
   Scene scene = build_scene(deck);
   Report report;
@@ -227,6 +258,37 @@ int run(const Deck& deck, const RunOptions& opt) {
     return kExitRefused;
   }
 
+  // A restart reads and checks its checkpoint before anything is written.
+  const bool restart = !opt.restart.empty();
+  io::State ck;
+  long step0 = 0;
+  if (restart) {
+    try {
+      ck = io::read_checkpoint(opt.restart);
+      detail::check_meta(ck, deck, opt.restart);
+      step0 = detail::checkpoint_step(ck);
+    } catch (const io::StateError& e) {
+      fmt::print(stderr, "lbdem: cannot restart: {}\n", e.what());
+      return kExitDeck;
+    }
+    if (step0 > scene.steps) {
+      fmt::print(stderr,
+                 "lbdem: cannot restart: checkpoint '{}' is at step {} (t = {:.6g} s), beyond "
+                 "this deck's end ({} steps, t = {:.6g} s): raise simulation.end_time or "
+                 "simulation.steps\n",
+                 opt.restart.string(), step0, double(step0) * scene.dt, scene.steps,
+                 double(scene.steps) * scene.dt);
+      return kExitDeck;
+    }
+    if (step0 == scene.steps) {
+      fmt::print(
+          "lbdem: checkpoint '{}' is already at the end of this run (step {}): nothing "
+          "to do; raise simulation.end_time to continue\n",
+          opt.restart.string(), step0);
+      return kExitOk;
+    }
+  }
+
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   RunState st;
   st.threads = omp_get_max_threads();
@@ -240,53 +302,130 @@ int run(const Deck& deck, const RunOptions& opt) {
 
   io::PvdSeries pvd(dir / "run.pvd");
   io::CsvSeries csv(dir / "series.csv");
-  long frame = 0;
-  auto write_frame = [&](double t) {
+  LoopState ls;
+  if (restart) {
+    try {
+      // Same order as initialize(): the fluid and the particles, then the coupling, then the
+      // analysis (a module's load may read what an earlier one restored).
+      for (Module* m :
+           {scene.fluid.get(), scene.particles.get(), scene.coupling.get(), scene.analysis.get()})
+        if (m) m->load(ck);
+      csv.load(ck, "loop/");
+      pvd.load(ck, "loop/");
+      const auto& lf = ck.get<std::int64_t>("loop/frame", 1);
+      const auto& nx = ck.get<double>("loop/next", 4);  // next frame, next series, intervals
+      ls.frame = ls.sched_frame = static_cast<long>(lf[0]);
+      ls.sched_pvd = pvd.size();
+      ls.sched_rows = csv.rows();
+      ls.next_frame = same_bits(nx[2], scene.frame_every) ? nx[0]
+                      : scene.frame_every > 0
+                          ? next_after(double(step0) * scene.dt, scene.frame_every)
+                          : 0;
+      ls.next_series = same_bits(nx[3], scene.series_every) ? nx[1]
+                       : scene.series_every > 0
+                           ? next_after(double(step0) * scene.dt, scene.series_every)
+                           : 0;
+      ls.wall_before = ck.scalar("loop/wall_s");
+    } catch (const io::StateError& e) {
+      fmt::print(stderr, "lbdem: cannot restart from '{}': {}\n", opt.restart.string(), e.what());
+      return kExitDeck;
+    }
+    ck = io::State{};  // the modules hold their copies now
+  }
+
+  auto write_frame = [&](double t, bool scheduled) {
     // Fluid first: ParaView numbers the blocks in the order the parts first appear.
     for (Module* m : {scene.fluid.get(), scene.particles.get()}) {
       if (!m) continue;
-      for (const auto& file : m->write_frame(dir, frame))
+      for (const auto& file : m->write_frame(dir, ls.frame))
         pvd.add(t, m == scene.fluid.get() ? 0 : 1, file, m->name());
     }
     pvd.write();
-    ++frame;
+    ++ls.frame;
+    if (scheduled) ls.sched_frame = ls.frame, ls.sched_pvd = pvd.size();
   };
-  auto add_series = [&](long step, double t) {
+  auto add_series = [&](long step, double t, bool scheduled) {
     NamedValues row{{"step", double(step)}, {"time", t}};
     for (Module* m : scene.all()) m->series(row);
     csv.add(row);
+    if (scheduled) ls.sched_rows = csv.rows();
   };
 
   double cell_updates_per_step = 0;
   for (Module* m : scene.all()) cell_updates_per_step += m->cell_updates_per_step();
 
+  // Checkpoints: every ck_every loop steps (output.checkpoint_every is rounded to steps), at
+  // the end, and on SIGINT/SIGTERM.
+  const auto [has_ck_every, has_ck_steps] =
+      deck.either("output.checkpoint_every", "output.checkpoint_steps");
+  const long ck_every =
+      has_ck_steps ? static_cast<long>(deck.integer("output.checkpoint_steps"))
+      : has_ck_every
+          ? std::max<long>(1, std::lround(deck.real("output.checkpoint_every") / scene.dt))
+          : 0;
+  const bool ck_at_end = deck.boolean("output.checkpoint_at_end");
+  const std::filesystem::path ck_path = dir / deck.string("output.checkpoint_file");
+  const auto t0 = Clock::now();
+  auto wall = [&] {
+    return ls.wall_before + std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  auto write_checkpoint = [&](long step) {
+    io::State s;
+    for (Module* m : scene.all()) m->save(s);
+    s.put_scalar("loop/step", std::int64_t{step});
+    s.put_scalar("loop/time", double(step) * scene.dt);
+    s.put("loop/frame", std::vector<std::int64_t>{ls.sched_frame});
+    s.put("loop/next", std::vector<double>{ls.next_frame, ls.next_series, scene.frame_every,
+                                           scene.series_every});
+    s.put_scalar("loop/wall_s", wall());
+    csv.save(s, "loop/", ls.sched_rows);
+    pvd.save(s, "loop/", ls.sched_pvd);
+    detail::put_meta(s, deck);
+    io::write_checkpoint(ck_path, s);
+  };
+
   const long watchdog_every = deck.integer("simulation.watchdog_every");
   Progress progress(opt.progress, scene.steps);
-  const auto t0 = Clock::now();
-  double next_frame = scene.frame_every, next_series = scene.series_every;
-  if (scene.frame_every > 0) write_frame(0);
-  add_series(0, 0);
+  detail::StopSignals signals;
+  if (!restart) {
+    ls.next_frame = scene.frame_every, ls.next_series = scene.series_every;
+    if (scene.frame_every > 0) write_frame(0, true);
+    add_series(0, 0, true);
+  }
   csv.write();
+  if (restart) pvd.write();
+  int stop_signal = 0;
   try {
-    for (long step = 1; step <= scene.steps; ++step) {
+    for (long step = step0 + 1; step <= scene.steps; ++step) {
       scene.step();
       st.step = step;
       const double t = double(step) * scene.dt;
       const bool last = step == scene.steps;
       if (step % watchdog_every == 0 || last)
         for (Module* m : scene.all()) m->check_health(step);
-      if (scene.series_every > 0 && (t >= next_series * (1 - 1e-12) || last)) {
-        add_series(step, t);
-        next_series += scene.series_every;
+      stop_signal = detail::StopSignals::received();
+      if (step == opt.stop_after_step) stop_signal = SIGTERM;
+      const bool stop = stop_signal != 0 && !last;
+      if (scene.series_every > 0 && t >= ls.next_series * (1 - 1e-12)) {
+        add_series(step, t, true);
+        ls.next_series += scene.series_every;
         if (csv.rows() % 20 == 0) csv.write();
+      } else if (scene.series_every > 0 && (last || stop)) {
+        add_series(step, t, false);
       }
-      if (scene.frame_every > 0 && (t >= next_frame * (1 - 1e-12) || last)) {
-        write_frame(t);
+      const bool frame_due = scene.frame_every > 0 && t >= ls.next_frame * (1 - 1e-12);
+      if (frame_due || (scene.frame_every > 0 && (last || stop))) {
+        write_frame(t, frame_due);
         csv.write();
-        next_frame += scene.frame_every;
+        if (frame_due) ls.next_frame += scene.frame_every;
       }
-      st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      st.wall_s = wall();
       st.cell_updates = cell_updates_per_step * double(step);
+      if (stop || (ck_every > 0 && step % ck_every == 0) || (last && ck_at_end)) {
+        csv.write();
+        write_checkpoint(step);
+      }
+      if (stop) break;
       std::string note;
       for (Module* m : scene.all()) {
         const std::string n = m->progress_note();
@@ -298,12 +437,12 @@ int run(const Deck& deck, const RunOptions& opt) {
     progress.finish();
     st.status = "watchdog";
     st.message = e.what();
-    st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    st.wall_s = wall();
     fmt::print(stderr, "lbdem: watchdog: {}\n", e.what());
     try {
-      write_frame(double(st.step) * scene.dt);
+      write_frame(double(st.step) * scene.dt, false);
       fmt::print(stderr, "lbdem: last snapshot written to {} (frame {})\n", dir.string(),
-                 frame - 1);
+                 ls.frame - 1);
     } catch (const std::exception& w) {
       fmt::print(stderr, "lbdem: could not write the last snapshot: {}\n", w.what());
     }
@@ -313,8 +452,19 @@ int run(const Deck& deck, const RunOptions& opt) {
   }
   progress.finish();
   csv.write();
+  st.wall_s = wall();
+  if (stop_signal != 0 && st.step < scene.steps) {
+    st.status = "interrupted";
+    st.message = fmt::format(
+        "stopped by {} after step {} of {} (t = {:.6g} s); checkpoint {}; continue with: lbdem "
+        "run {} --restart {}",
+        stop_signal == SIGINT ? "SIGINT" : "SIGTERM", st.step, scene.steps,
+        double(st.step) * scene.dt, ck_path.string(), deck.source().string(), ck_path.string());
+    write_run_json(dir, deck, report, scene, st);
+    fmt::print(stderr, "lbdem: {}\n", st.message);
+    return kExitInterrupted;
+  }
   st.status = "completed";
-  st.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   for (Module* m : scene.all()) m->results(st.results);
   write_run_json(dir, deck, report, scene, st);
   if (opt.progress)

@@ -12,6 +12,8 @@ enum ExitCode : int {
   kExitDeck = 2,      ///< deck or command line is invalid
   kExitRefused = 3,   ///< settings outside the stable/valid range: the run did not start
   kExitWatchdog = 4,  ///< the run went unstable and was stopped by the watchdog
+  /// SIGINT/SIGTERM: the run stopped after the current step with a checkpoint written
+  kExitInterrupted = 5,
 };
 
 /// A deck error: names the key and the line it came from ("--set" for overrides).

@@ -7,12 +7,17 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "lbdem/dem/contact/contact_law.hpp"
 #include "lbdem/dem/neighbors/neighbor_list.hpp"
 #include "lbdem/dem/particle_store.hpp"
 #include "lbdem/dem/walls/walls.hpp"
+
+namespace lbdem::io {
+class State;
+}
 
 namespace lbdem::dem {
 
@@ -134,6 +139,15 @@ class DemSolver {
   const contact::ContactOut& wall_probe() const { return wall_probe_out_; }
   bool wall_probe_active() const { return wall_probe_active_; }
   std::size_t memory_bytes() const;
+  /// Checkpoint (dem_state.cpp): the full solver state under `prefix` (e.g. "particles/"): the
+  /// store in slot order with the forces of the last evaluation and the positions at the last
+  /// build, the neighbour list, per-pair history, keys, constants, cached forces and touch
+  /// flags, the hook's force and drag arrays of the last evaluation, time, counters and flags
+  /// (need_rebuild_, drag_on_). load() after initialize() restores it exactly: the next step
+  /// takes the same floating-point path as the uninterrupted run (no forced rebuild).
+  void save(io::State& s, const std::string& prefix) const;
+  /// Throws io::StateError on a missing entry or one that does not fit this deck.
+  void load(const io::State& s, const std::string& prefix);
   /// Largest overlap of an active particle-particle contact divided by the smaller radius.
   Real max_overlap_ratio() const;
 

@@ -85,6 +85,13 @@ class Solver {
     double rho = 1, u = 0;
   };
   virtual Health health(double rho_bound, double u_bound) const = 0;
+  /// Checkpoint: the current populations f_i − w_i at every box node, Q arrays of n0·n1·n2
+  /// values (x fastest), as double (single precision converts exactly both ways). The ghost
+  /// and solid slots are not state: load_populations() refills them from the box nodes, as
+  /// every step does, so the next step is bitwise the same as in the uninterrupted run.
+  virtual void save_populations(std::vector<double>& f) const = 0;
+  /// Throws std::invalid_argument when f has another length than save_populations() writes.
+  virtual void load_populations(const std::vector<double>& f) = 0;
   /// A bitwise fingerprint of the populations (FNV-1a over fluid nodes) for determinism tests.
   virtual std::uint64_t fingerprint() const = 0;
 };

@@ -19,6 +19,12 @@ struct RunOptions {
   std::filesystem::path out_dir;  ///< default: out/<deck stem>
   int threads = 0;                ///< 0: OpenMP default
   bool progress = true;           ///< print the progress line
+  /// Continue from this checkpoint (io/checkpoint.hpp): the deck must be the one that wrote it
+  /// except for simulation.end_time/steps and [output]. Empty: start from the initial state.
+  std::filesystem::path restart;
+  /// Tests: behave as if SIGTERM arrived during this loop step (checkpoint, exit
+  /// kExitInterrupted); -1: only a real SIGINT/SIGTERM does.
+  long stop_after_step = -1;
 };
 
 /// The modules of one deck, connected, in time-loop order (design.md "Architecture"): each
@@ -47,7 +53,18 @@ Scene build_scene(const Deck& deck);
 
 /// `lbdem check`: derived numbers and warnings, nothing allocated. Throws DeckError.
 Report check(const Deck& deck);
-/// `lbdem run`: returns a process exit code (kExitOk, kExitRefused, kExitWatchdog, ...).
+/// `lbdem run`: returns a process exit code (kExitOk, kExitRefused, kExitWatchdog,
+/// kExitInterrupted, ...). SIGINT/SIGTERM during the run: the current step completes, series.csv,
+/// a last frame and a checkpoint are written, run.json says "interrupted".
 int run(const Deck& deck, const RunOptions& options);
+
+/// The deck's physics as text, one "key = value" line per resolved key and one line per table
+/// present: everything except what a restart may change (simulation.end_time, simulation.steps
+/// and the [output] table). A checkpoint stores it and refuses a deck whose text differs.
+std::string deck_physics(const Deck& deck);
+
+/// `lbdem check DECK --restart FILE`: why the checkpoint does not fit this deck (another deck,
+/// format version, corrupt file, beyond the deck's end), or "" when it does. Reads the file.
+std::string restart_mismatch(const Deck& deck, const std::filesystem::path& checkpoint);
 
 }  // namespace lbdem::scene

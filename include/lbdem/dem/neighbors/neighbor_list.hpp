@@ -5,10 +5,15 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "lbdem/dem/particle_store.hpp"
 #include "lbdem/dem/vec3.hpp"
+
+namespace lbdem::io {
+class State;
+}
 
 namespace lbdem::dem {
 
@@ -40,6 +45,10 @@ class NeighborList {
   std::vector<std::int64_t> in_first;
   std::vector<std::int32_t> in_pair;
   std::array<V3, 27> shift{};  ///< shift vector per code, m
+  /// Checkpoint: the pair list and the gather CSR (the cell arrays are rebuilt by the next
+  /// sort_order()). load() checks the lengths against n particles; throws io::StateError.
+  void save(io::State& s, const std::string& prefix) const;
+  void load(const io::State& s, const std::string& prefix, std::size_t n);
   std::size_t cells() const { return cell_start_.size() ? cell_start_.size() - 1 : 0; }
   Real cell_edge(int a) const { return edge_[a]; }
 

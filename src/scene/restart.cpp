@@ -1,0 +1,179 @@
+// Restart checks (restart.hpp): the deck fingerprint stored in a checkpoint, the refusal of a
+// checkpoint written by another deck, `lbdem check --restart`, and the SIGINT/SIGTERM flag.
+#include "restart.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <sstream>
+#include <vector>
+
+#include "lbdem/io/checkpoint.hpp"
+#include "lbdem/scene/simulation.hpp"
+
+namespace lbdem::scene {
+
+namespace {
+
+/// Keys a restart may change: the run's length and what is written.
+bool restart_may_change(const std::string& key) {
+  return key == "simulation.end_time" || key == "simulation.steps" || key.rfind("output.", 0) == 0;
+}
+
+std::string value_text(const Deck& d, const KeySpec& k) {
+  switch (k.type) {
+    case ValueType::kReal:
+      return json_number(d.real(k.key));
+    case ValueType::kInt:
+      return std::to_string(d.integer(k.key));
+    case ValueType::kBool:
+      return d.boolean(k.key) ? "true" : "false";
+    case ValueType::kString:
+      return json_quote(d.string(k.key));
+    case ValueType::kRealList: {
+      std::string out = "[";
+      for (double v : d.reals(k.key)) out += (out.size() > 1 ? ", " : "") + json_number(v);
+      return out + "]";
+    }
+    case ValueType::kStringList: {
+      std::string out = "[";
+      for (const auto& v : d.strings(k.key)) out += (out.size() > 1 ? ", " : "") + json_quote(v);
+      return out + "]";
+    }
+  }
+  return {};
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+/// "key = value" → key (a table line "[name] present" → "[name]").
+std::string line_key(const std::string& l) {
+  const auto eq = l.find(" = ");
+  if (eq != std::string::npos) return l.substr(0, eq);
+  return l.substr(0, l.find(' '));
+}
+
+std::string hex(std::uint64_t v) {
+  return fmt::format("{:016x}", v);
+}
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signo) {
+  g_stop_signal = signo;
+}
+
+}  // namespace
+
+std::string deck_physics(const Deck& deck) {
+  std::string out;
+  for (const TableSpec& t : deck.schema().tables())
+    if (t.optional && t.name != "output")
+      out += fmt::format("[{}] {}\n", t.name, deck.has(t.name) ? "present" : "absent");
+  for (const KeySpec& k : deck.schema().keys())
+    if (!restart_may_change(k.key) && deck.has_value(k.key))
+      out += k.key + " = " + value_text(deck, k) + "\n";
+  return out;
+}
+
+namespace detail {
+
+void put_meta(io::State& s, const Deck& deck) {
+  const std::string phys = deck_physics(deck);
+  s.put_string("meta/deck_physics", phys);
+  s.put_string("meta/deck_fingerprint", hex(io::checksum64(phys.data(), phys.size())));
+  s.put_string("meta/deck_resolved", deck.to_toml());
+  s.put_string("meta/deck_source", deck.source().string());
+  s.put_string("meta/lbdem_version", LBDEM_VERSION);
+}
+
+void check_meta(const io::State& s, const Deck& deck, const std::filesystem::path& file) {
+  const std::string where = "checkpoint '" + file.string() + "'";
+  if (!s.has("meta/deck_physics") || !s.has("loop/step"))
+    throw io::StateError(where +
+                         " has no meta/deck_physics or loop/step entry: not written by "
+                         "lbdem run");
+  const std::string was = s.string("meta/deck_physics");
+  const std::string now = deck_physics(deck);
+  if (was == now) return;
+  // Name what differs, key by key (at most a few lines of them).
+  std::vector<std::string> a = lines(was), b = lines(now), diff;
+  auto find = [](const std::vector<std::string>& v, const std::string& key) -> std::string {
+    for (const auto& l : v)
+      if (line_key(l) == key) return l;
+    return {};
+  };
+  std::vector<std::string> keys;
+  for (const auto* v : {&a, &b})
+    for (const auto& l : *v) {
+      const std::string k = line_key(l);
+      if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    }
+  for (const auto& k : keys) {
+    const std::string la = find(a, k), lb = find(b, k);
+    if (la == lb) continue;
+    auto value = [&](const std::string& l) {  // "key = value" or "[table] present"
+      if (l.empty()) return std::string("no value");
+      return l.compare(k.size(), 3, " = ") == 0 ? l.substr(k.size() + 3) : l.substr(k.size() + 1);
+    };
+    diff.push_back(fmt::format("  {}: checkpoint has {}, this deck {}", k, value(la), value(lb)));
+  }
+  std::string list;
+  for (std::size_t i = 0; i < diff.size() && i < 12; ++i) list += "\n" + diff[i];
+  if (diff.size() > 12) list += fmt::format("\n  ... and {} more", diff.size() - 12);
+  throw io::StateError(where + " was written by another deck (" +
+                       (s.has("meta/deck_source") ? s.string("meta/deck_source") : "?") +
+                       "): a restart may change only simulation.end_time, simulation.steps and "
+                       "the [output] table; these differ:" +
+                       list);
+}
+
+long checkpoint_step(const io::State& s) {
+  return static_cast<long>(s.integer("loop/step"));
+}
+
+StopSignals::StopSignals() {
+  g_stop_signal = 0;
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;  // interrupted writes continue; the loop looks at the flag
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+}
+
+StopSignals::~StopSignals() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
+int StopSignals::received() {
+  return g_stop_signal;
+}
+
+}  // namespace detail
+
+std::string restart_mismatch(const Deck& deck, const std::filesystem::path& checkpoint) {
+  try {
+    const io::State s = io::read_checkpoint(checkpoint);
+    detail::check_meta(s, deck, checkpoint);
+    const Scene scene = build_scene(deck);
+    const long step = detail::checkpoint_step(s);
+    if (step > scene.steps)
+      return fmt::format(
+          "checkpoint '{}' is at step {} (t = {:.6g} s), beyond this deck's end ({} steps, "
+          "t = {:.6g} s): raise simulation.end_time or simulation.steps",
+          checkpoint.string(), step, double(step) * scene.dt, scene.steps,
+          double(scene.steps) * scene.dt);
+  } catch (const io::StateError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+}  // namespace lbdem::scene

@@ -1,0 +1,40 @@
+// What a checkpoint says about the run that wrote it (meta/ entries) and the checks a restart
+// makes before it loads anything (restart.cpp). Private to lbdem_scene.
+#pragma once
+#include <csignal>
+#include <filesystem>
+#include <string>
+
+#include "lbdem/io/state.hpp"
+#include "lbdem/scene/deck.hpp"
+
+namespace lbdem::scene::detail {
+
+/// meta/deck_physics (deck_physics()), meta/deck_fingerprint (its checksum, hex),
+/// meta/deck_resolved (the resolved deck as TOML), meta/lbdem_version.
+void put_meta(io::State& s, const Deck& deck);
+
+/// Throw io::StateError naming `file` when the checkpoint was written by another deck (the
+/// differing keys listed) or has no meta/ entries.
+void check_meta(const io::State& s, const Deck& deck, const std::filesystem::path& file);
+
+/// The loop step a checkpoint was written after (loop/step).
+long checkpoint_step(const io::State& s);
+
+/// SIGINT and SIGTERM set a flag (nothing else happens in the handler) while one of these
+/// lives; the previous handlers come back when it goes.
+class StopSignals {
+ public:
+  StopSignals();
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  /// The signal that arrived (SIGINT, SIGTERM), or 0.
+  static int received();
+
+ private:
+  struct sigaction old_int_ {
+  }, old_term_{};
+};
+
+}  // namespace lbdem::scene::detail

@@ -1,0 +1,174 @@
+// Bitwise restart (issue 7, item 4): run N steps uninterrupted; run N/2 (checkpoint at the end),
+// restart from it to N; the final checkpoints must agree entry by entry, bit for bit (wall-clock
+// times excepted), and series.csv, run.pvd and every frame must be the same bytes — at 1 and at
+// 2 threads, for (a) a dry DEM box with JKR contacts, friction, damping and adhesive walls,
+// (b) the one-way 2D channel (frozen steady LBM field), (c) two-way 3D: the pipe (inlet, outlet,
+// interpolated walls, freeze wall, Beetstra) and the settling sphere (periodic, hold_suspension,
+// self-induced velocity correction). The settings make each case rebuild its neighbour list
+// many times (small skin), so the contact history crosses the restart through rebuilds.
+#include <gtest/gtest.h>
+
+#include "../validation_line.hpp"
+#include "restart_case.hpp"
+
+namespace lbdem::restart_test {
+namespace {
+
+/// (a) 1000 JKR spheres, 10 cm/s rms: contacts with particles and walls form within 600 steps.
+const Case kDemBox{"dem_box_agglomeration.toml",
+                   {"particles.init.velocity_rms=0.1", "particles.neighbor.skin=2e-7",
+                    "output.series_every=1e-6", "output.every=5e-6"}};
+/// (b) One-way channel: the develop phase capped (the deck starts developed).
+const Case kChannel{"channel_oneway_2d.toml",
+                    {"coupling.steady_max_steps=200", "particles.neighbor.skin=2e-7",
+                     "output.series_every=1e-5", "output.every=4e-5"}};
+/// (c) Two-way pipe: particles start with random velocities (some freeze on the wall).
+const Case kPipe{"pipe_twoway_3d.toml",
+                 {"geometry.length=2.5e-4", "coupling.initial_velocity=deck", "particles.init.velocity_rms=0.05",
+                  "particles.init.solid_fraction=0.03", "particles.neighbor.skin=2e-7",
+                  "output.series_every=1e-5", "output.every=2e-5"}};
+/// (c') Two-way settling in a periodic cube.
+const Case kSettling{"settling_3d.toml",
+                     {"geometry.cells_across=16", "output.series_every=1e-4",
+                      "output.every=3e-4"}};
+
+/// Uninterrupted N steps vs N/2 + restart to N, at `threads`. Returns the wall time.
+double check_restart(const Case& c, long n, int threads, const std::string& tag) {
+  TempDir dir(tag + "_t" + std::to_string(threads));
+  const RunResult full = run(c, n, threads, dir / "full");
+  EXPECT_EQ(full.rc, kExitOk) << c.deck << ": uninterrupted run";
+  const RunResult half = run(c, n / 2, threads, dir / "half");
+  EXPECT_EQ(half.rc, kExitOk) << c.deck << ": half run";
+  EXPECT_EQ(io::read_checkpoint(dir / "half/checkpoint.h5").integer("loop/step"), n / 2);
+  copy_folder(dir / "half", dir / "cont");
+  const RunResult cont = run(c, n, threads, dir / "cont", dir / "cont/checkpoint.h5");
+  EXPECT_EQ(cont.rc, kExitOk) << c.deck << ": restarted run";
+  const io::State a = io::read_checkpoint(dir / "full/checkpoint.h5");
+  const io::State b = io::read_checkpoint(dir / "cont/checkpoint.h5");
+  EXPECT_EQ(b.integer("loop/step"), n);
+  EXPECT_GT(a.entries().size(), 20u);
+  const std::string sd = state_diff(a, b);
+  EXPECT_TRUE(sd.empty()) << c.deck << " at " << threads << " thread(s): final states differ:"
+                          << sd;
+  const std::string od = output_diff(dir / "full", dir / "cont");
+  EXPECT_TRUE(od.empty()) << c.deck << " at " << threads << " thread(s): outputs differ:" << od;
+  // The restart really continued (it did not redo the first half): its run.json counts the
+  // wall time of both halves, and its series has every row of the uninterrupted run.
+  EXPECT_EQ(read_file(dir / "full/series.csv"), read_file(dir / "cont/series.csv"));
+  return full.wall_s + half.wall_s + cont.wall_s;
+}
+
+void check_case(const Case& c, long n, const std::string& tag) {
+  double wall = 0;
+  for (int threads : {1, 2}) wall += check_restart(c, n, threads, tag);
+  // error: 1 when any entry, row or frame differs (bitwise comparison), else 0
+  test::print_validation("restart_" + tag, ::testing::Test::HasFailure() ? 1.0 : 0.0, wall,
+                         fmt::format("steps={} threads=1,2", n));
+}
+
+TEST(Restart, DemBoxWithJkrContactsAndWallsIsBitwise) { check_case(kDemBox, 600, "dem_box"); }
+
+TEST(Restart, OneWayChannel2dIsBitwise) { check_case(kChannel, 40, "channel_oneway_2d"); }
+
+TEST(Restart, TwoWayPipe3dIsBitwise) { check_case(kPipe, 10, "pipe_twoway_3d"); }
+
+TEST(Restart, TwoWaySettling3dIsBitwise) { check_case(kSettling, 20, "settling_3d"); }
+
+TEST(Restart, ResultsDoNotDependOnTheThreadCount) {
+  // The premise of restarting at another thread count: 1 and 2 threads give the same bits.
+  TempDir dir("threads");
+  ASSERT_EQ(run(kDemBox, 300, 1, dir / "t1").rc, kExitOk);
+  ASSERT_EQ(run(kDemBox, 300, 2, dir / "t2").rc, kExitOk);
+  const std::string sd = state_diff(io::read_checkpoint(dir / "t1/checkpoint.h5"),
+                                    io::read_checkpoint(dir / "t2/checkpoint.h5"));
+  EXPECT_TRUE(sd.empty()) << sd;
+  // ... so a run interrupted at 2 threads may continue at 1.
+  ASSERT_EQ(run(kDemBox, 150, 2, dir / "half2").rc, kExitOk);
+  copy_folder(dir / "half2", dir / "cont1");
+  ASSERT_EQ(run(kDemBox, 300, 1, dir / "cont1", dir / "cont1/checkpoint.h5").rc, kExitOk);
+  const std::string sd2 = state_diff(io::read_checkpoint(dir / "t1/checkpoint.h5"),
+                                     io::read_checkpoint(dir / "cont1/checkpoint.h5"));
+  EXPECT_TRUE(sd2.empty()) << sd2;
+  EXPECT_TRUE(output_diff(dir / "t1", dir / "cont1").empty());
+}
+
+TEST(Restart, StopFlagWritesACheckpointAndTheRestartIsBitwise) {
+  // The path a SIGINT/SIGTERM takes, set deterministically: stop after step 137 (not on the
+  // series schedule: the row and frame forced there are dropped again by the restart).
+  TempDir dir("stop_flag");
+  ASSERT_EQ(run(kDemBox, 400, 1, dir / "full").rc, kExitOk);
+  const RunResult stopped = run(kDemBox, 400, 1, dir / "stop", {}, 137);
+  ASSERT_EQ(stopped.rc, kExitInterrupted);
+  const std::string json = read_file(dir / "stop/run.json");
+  EXPECT_NE(json.find("\"status\": \"interrupted\""), std::string::npos) << json.substr(0, 400);
+  EXPECT_NE(json.find("--restart"), std::string::npos);
+  EXPECT_EQ(io::read_checkpoint(dir / "stop/checkpoint.h5").integer("loop/step"), 137);
+  const std::string series = read_file(dir / "stop/series.csv");
+  EXPECT_NE(series.find("\n137,"), std::string::npos) << "the stop step's row is written";
+  const RunResult cont = run(kDemBox, 400, 1, dir / "stop", dir / "stop/checkpoint.h5");
+  ASSERT_EQ(cont.rc, kExitOk);
+  const std::string sd = state_diff(io::read_checkpoint(dir / "full/checkpoint.h5"),
+                                    io::read_checkpoint(dir / "stop/checkpoint.h5"));
+  EXPECT_TRUE(sd.empty()) << sd;
+  const std::string od = output_diff(dir / "full", dir / "stop");
+  EXPECT_TRUE(od.empty()) << od;
+}
+
+TEST(Restart, PeriodicCheckpointsAndALongerRun) {
+  // checkpoint_steps = 50: the checkpoint of step 150 continues a run that is extended from
+  // 200 to 300 steps (a restart may extend the end).
+  TempDir dir("periodic");
+  ASSERT_EQ(run(kDemBox, 300, 1, dir / "full").rc, kExitOk);
+  const std::vector<std::string> periodic{"output.checkpoint_steps=50",
+                                          "output.checkpoint_at_end=false"};
+  ASSERT_EQ(run(kDemBox, 200, 1, dir / "p", {}, -1, periodic).rc, kExitOk);
+  EXPECT_EQ(io::read_checkpoint(dir / "p/checkpoint.h5").integer("loop/step"), 200);
+  // a checkpoint taken mid-run, as if the run had crashed after step 150
+  ASSERT_EQ(run(kDemBox, 150, 1, dir / "mid", {}, -1, periodic).rc, kExitOk);
+  copy_folder(dir / "mid", dir / "cont");
+  ASSERT_EQ(run(kDemBox, 300, 1, dir / "cont", dir / "cont/checkpoint.h5").rc, kExitOk);
+  const std::string sd = state_diff(io::read_checkpoint(dir / "full/checkpoint.h5"),
+                                    io::read_checkpoint(dir / "cont/checkpoint.h5"));
+  EXPECT_TRUE(sd.empty()) << sd;
+  EXPECT_TRUE(output_diff(dir / "full", dir / "cont").empty());
+}
+
+TEST(Restart, UnusableCheckpointsAreRefused) {
+  TempDir dir("refuse");
+  ASSERT_EQ(run(kDemBox, 40, 1, dir / "a").rc, kExitOk);
+  const fs::path ck = dir / "a/checkpoint.h5";
+  // another deck: a physics key differs (the message names it)
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run(kDemBox, 80, 1, dir / "b", ck, -1, {"particles.restitution=0.6"}).rc, kExitDeck);
+  std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("another deck"), std::string::npos) << err;
+  EXPECT_NE(err.find("particles.restitution"), std::string::npos) << err;
+  EXPECT_NE(err.find(ck.string()), std::string::npos) << err;
+  // [output] and the length may change
+  EXPECT_EQ(run(kDemBox, 80, 1, dir / "c", ck, -1, {"output.series_every=2e-6"}).rc, kExitOk);
+  // beyond the end: refused; at the end: nothing to do
+  EXPECT_EQ(run(kDemBox, 20, 1, dir / "d", ck).rc, kExitDeck);
+  EXPECT_EQ(run(kDemBox, 40, 1, dir / "e", ck).rc, kExitOk);
+  EXPECT_FALSE(fs::exists(dir / "e")) << "nothing to do: nothing written";
+  // a real checkpoint cut to half its size
+  fs::copy_file(ck, dir / "half.h5");
+  fs::resize_file(dir / "half.h5", fs::file_size(ck) / 2);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run(kDemBox, 80, 1, dir / "f", dir / "half.h5").rc, kExitDeck);
+  err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("truncated"), std::string::npos) << err;
+  EXPECT_NE(err.find("half.h5"), std::string::npos) << err;
+  // `lbdem check --restart`
+  std::vector<std::string> sets = kDemBox.sets;
+  sets.push_back("simulation.steps=80");
+  const scene::Deck same = scene::Deck::from_file(input(kDemBox.deck), scene::full_schema(), sets);
+  EXPECT_EQ(scene::restart_mismatch(same, ck), "");
+  sets.push_back("particles.restitution=0.6");
+  const scene::Deck other = scene::Deck::from_file(input(kDemBox.deck), scene::full_schema(), sets);
+  const std::string why = scene::restart_mismatch(other, ck);
+  EXPECT_NE(why.find("particles.restitution: checkpoint has 0.5, this deck 0.6"), std::string::npos)
+      << why;
+}
+
+}  // namespace
+}  // namespace lbdem::restart_test
