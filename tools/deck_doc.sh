@@ -28,8 +28,11 @@ unit, default and range; the deck is strict:
   `[porosity]` → no porosity field.
 
 Exit codes of `lbdem`: 0 success; 1 unexpected error (I/O, internal); 2 deck or command-line
-error; 3 refused (settings outside the stable or valid range, the message says what to
-change); 4 the watchdog stopped an unstable run (last snapshot written, earlier output intact).
+error, or a `--restart` checkpoint that cannot be used (missing, truncated or corrupt, another
+format version, written by another deck); 3 refused (settings outside the stable or valid
+range, the message says what to change); 4 the watchdog stopped an unstable run (last snapshot
+written, earlier output intact); 5 interrupted by SIGINT/SIGTERM after the current step
+(series.csv, a last frame and a checkpoint written: continue with `--restart`).
 HEAD
   "$lbdem" keys
 } > "$tmp"

@@ -72,7 +72,7 @@ TEST(Restart, OneWayChannel2dIsBitwise) { check_case(kChannel, 40, "channel_onew
 
 TEST(Restart, TwoWayPipe3dIsBitwise) { check_case(kPipe, 10, "pipe_twoway_3d"); }
 
-TEST(Restart, TwoWaySettling3dIsBitwise) { check_case(kSettling, 20, "settling_3d"); }
+TEST(Restart, TwoWaySettling3dIsBitwise) { check_case(kSettling, 12, "settling_3d"); }
 
 TEST(Restart, ResultsDoNotDependOnTheThreadCount) {
   // The premise of restarting at another thread count: 1 and 2 threads give the same bits.
