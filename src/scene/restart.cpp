@@ -142,7 +142,10 @@ StopSignals::StopSignals() {
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESTART;  // interrupted writes continue; the loop looks at the flag
+  // SA_RESTART: interrupted writes continue, the loop looks at the flag. SA_RESETHAND: a
+  // second signal finds the default action and ends the process at once (a user who does not
+  // want to wait for the step and the checkpoint presses Ctrl-C twice).
+  sa.sa_flags = SA_RESTART | SA_RESETHAND;
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
 }

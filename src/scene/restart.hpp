@@ -22,7 +22,8 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
 long checkpoint_step(const io::State& s);
 
 /// SIGINT and SIGTERM set a flag (nothing else happens in the handler) while one of these
-/// lives; the previous handlers come back when it goes.
+/// lives; a second signal ends the process (default action); the previous handlers come back
+/// when it goes.
 class StopSignals {
  public:
   StopSignals();

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "lbdem/io/checkpoint.hpp"
+#include "lbdem/io/series.hpp"
 #include "temp_dir.hpp"
 
 namespace lbdem::io {
@@ -214,6 +215,46 @@ TEST(Checkpoint, FailedWriteKeepsThePreviousCheckpoint) {
   write_checkpoint(path, second);
   EXPECT_EQ(read_checkpoint(path).integer("loop/step"), 20);
   EXPECT_FALSE(std::filesystem::exists(dir / "checkpoint.h5.tmp"));
+}
+
+TEST(Checkpoint, SeriesAndPvdContinueByteForByte) {
+  // A restart rewrites series.csv and run.pvd from the checkpoint: the first n rows/entries
+  // must come back as the same bytes the run wrote.
+  TempDir dir("ckpt_series");
+  CsvSeries csv(dir / "series.csv");
+  const double rows[3][3] = {{0, 0.0, -0.0}, {1, 0.1 + 0.2, 1e-310}, {2, 1e308, -2.5}};
+  for (const auto& r : rows) csv.add({{"step", r[0]}, {"time", r[1]}, {"x, \"quoted\"", r[2]}});
+  PvdSeries pvd(dir / "run.pvd");
+  pvd.add(0.0, 0, "fluid_000000.vti", "fluid");
+  pvd.add(0.0, 1, "particles_000000.vtp", "particles");
+  pvd.add(3e-5, 0, "fluid_000001.vti", "fluid");
+  // the run's files after two rows and two entries
+  CsvSeries csv2(dir / "series2.csv");
+  for (int i = 0; i < 2; ++i)
+    csv2.add({{"step", rows[i][0]}, {"time", rows[i][1]}, {"x, \"quoted\"", rows[i][2]}});
+  csv2.write();
+  PvdSeries pvd2(dir / "run2.pvd");
+  pvd2.add(0.0, 0, "fluid_000000.vti", "fluid");
+  pvd2.add(0.0, 1, "particles_000000.vtp", "particles");
+  pvd2.write();
+  State s;
+  csv.save(s, "loop/", 2);
+  pvd.save(s, "loop/", 2);
+  write_checkpoint(dir / "c.h5", s);
+  const State back = read_checkpoint(dir / "c.h5");
+  CsvSeries csv3(dir / "series.csv");
+  csv3.load(back, "loop/");
+  PvdSeries pvd3(dir / "run.pvd");
+  pvd3.load(back, "loop/");
+  EXPECT_EQ(csv3.rows(), 2u);
+  EXPECT_EQ(pvd3.size(), 2u);
+  csv3.write();
+  pvd3.write();
+  EXPECT_EQ(test::read_text(dir / "series.csv"), test::read_text(dir / "series2.csv"));
+  EXPECT_EQ(test::read_text(dir / "run.pvd"), test::read_text(dir / "run2.pvd"));
+  // rows continue after the loaded ones with the same header check
+  csv3.add({{"step", 2.0}, {"time", 1e308}, {"x, \"quoted\"", -2.5}});
+  EXPECT_THROW(csv3.add({{"step", 3.0}}), std::runtime_error);
 }
 
 TEST(Checkpoint, ChecksumSeesEveryBit) {

@@ -64,8 +64,8 @@ struct RunResult {
 
 /// `lbdem run DECK --set ... --set simulation.steps=N --threads T --out DIR [--restart F]`.
 inline RunResult run(const Case& c, long steps, int threads, const fs::path& out,
-               const fs::path& restart = {}, long stop_after = -1,
-               const std::vector<std::string>& extra = {}) {
+                     const fs::path& restart = {}, long stop_after = -1,
+                     const std::vector<std::string>& extra = {}) {
   std::vector<std::string> sets = c.sets;
   sets.push_back(fmt::format("simulation.steps={}", steps));
   sets.insert(sets.end(), extra.begin(), extra.end());
@@ -127,8 +127,8 @@ inline std::string state_diff(const io::State& a, const io::State& b) {
               if constexpr (std::is_same_v<typename V::value_type, std::string>)
                 note(fmt::format("{}[{}]: strings differ", name, i));
               else
-                note(fmt::format("{}[{}]: {} vs {} (and maybe more)", name, i,
-                                 double(va[i]), double(vb[i])));
+                note(fmt::format("{}[{}]: {} vs {} (and maybe more)", name, i, double(va[i]),
+                                 double(vb[i])));
               return;
             }
           }

@@ -24,13 +24,12 @@ const Case kChannel{"channel_oneway_2d.toml",
                      "output.series_every=1e-5", "output.every=4e-5"}};
 /// (c) Two-way pipe: particles start with random velocities (some freeze on the wall).
 const Case kPipe{"pipe_twoway_3d.toml",
-                 {"geometry.length=2.5e-4", "coupling.initial_velocity=deck", "particles.init.velocity_rms=0.05",
-                  "particles.init.solid_fraction=0.03", "particles.neighbor.skin=2e-7",
-                  "output.series_every=1e-5", "output.every=2e-5"}};
+                 {"geometry.length=2.5e-4", "coupling.initial_velocity=deck",
+                  "particles.init.velocity_rms=0.05", "particles.init.solid_fraction=0.03",
+                  "particles.neighbor.skin=2e-7", "output.series_every=1e-5", "output.every=2e-5"}};
 /// (c') Two-way settling in a periodic cube.
 const Case kSettling{"settling_3d.toml",
-                     {"geometry.cells_across=16", "output.series_every=1e-4",
-                      "output.every=3e-4"}};
+                     {"geometry.cells_across=16", "output.series_every=1e-4", "output.every=3e-4"}};
 
 /// Uninterrupted N steps vs N/2 + restart to N, at `threads`. Returns the wall time.
 double check_restart(const Case& c, long n, int threads, const std::string& tag) {
@@ -48,8 +47,8 @@ double check_restart(const Case& c, long n, int threads, const std::string& tag)
   EXPECT_EQ(b.integer("loop/step"), n);
   EXPECT_GT(a.entries().size(), 20u);
   const std::string sd = state_diff(a, b);
-  EXPECT_TRUE(sd.empty()) << c.deck << " at " << threads << " thread(s): final states differ:"
-                          << sd;
+  EXPECT_TRUE(sd.empty()) << c.deck << " at " << threads
+                          << " thread(s): final states differ:" << sd;
   const std::string od = output_diff(dir / "full", dir / "cont");
   EXPECT_TRUE(od.empty()) << c.deck << " at " << threads << " thread(s): outputs differ:" << od;
   // The restart really continued (it did not redo the first half): its run.json counts the
@@ -66,13 +65,21 @@ void check_case(const Case& c, long n, const std::string& tag) {
                          fmt::format("steps={} threads=1,2", n));
 }
 
-TEST(Restart, DemBoxWithJkrContactsAndWallsIsBitwise) { check_case(kDemBox, 600, "dem_box"); }
+TEST(Restart, DemBoxWithJkrContactsAndWallsIsBitwise) {
+  check_case(kDemBox, 600, "dem_box");
+}
 
-TEST(Restart, OneWayChannel2dIsBitwise) { check_case(kChannel, 40, "channel_oneway_2d"); }
+TEST(Restart, OneWayChannel2dIsBitwise) {
+  check_case(kChannel, 40, "channel_oneway_2d");
+}
 
-TEST(Restart, TwoWayPipe3dIsBitwise) { check_case(kPipe, 10, "pipe_twoway_3d"); }
+TEST(Restart, TwoWayPipe3dIsBitwise) {
+  check_case(kPipe, 10, "pipe_twoway_3d");
+}
 
-TEST(Restart, TwoWaySettling3dIsBitwise) { check_case(kSettling, 12, "settling_3d"); }
+TEST(Restart, TwoWaySettling3dIsBitwise) {
+  check_case(kSettling, 12, "settling_3d");
+}
 
 TEST(Restart, ResultsDoNotDependOnTheThreadCount) {
   // The premise of restarting at another thread count: 1 and 2 threads give the same bits.

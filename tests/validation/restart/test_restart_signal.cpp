@@ -42,8 +42,8 @@ TEST(RestartSignal, SigtermWritesACheckpointAndTheRestartIsBitwise) {
   const long n = 4000;
   TempDir dir("sigterm");
   const fs::path run_dir = dir / "run";
-  std::vector<std::string> args{"run", input(kDemBox.deck).string(), "--threads", "1", "--quiet",
-                                "--out", run_dir.string()};
+  std::vector<std::string> args{
+      "run", input(kDemBox.deck).string(), "--threads", "1", "--quiet", "--out", run_dir.string()};
   for (const auto& s : kDemBox.sets) args.insert(args.end(), {"--set", s});
   args.insert(args.end(), {"--set", fmt::format("simulation.steps={}", n)});
   const auto t0 = std::chrono::steady_clock::now();
