@@ -393,7 +393,7 @@ int run(const Deck& deck, const RunOptions& opt) {
     add_series(0, 0, true);
   }
   csv.write();
-  if (restart) pvd.write();
+  if (restart && (pvd.size() > 0 || scene.frame_every > 0)) pvd.write();  // drop later frames
   int stop_signal = 0;
   try {
     for (long step = step0 + 1; step <= scene.steps; ++step) {
