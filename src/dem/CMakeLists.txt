@@ -5,6 +5,7 @@ add_library(lbdem_dem STATIC
   injector.cpp
   dem_probe.cpp
   dem_solver.cpp
+  dem_state.cpp
   neighbor_list.cpp
   particle_store.cpp
   time_step.cpp)

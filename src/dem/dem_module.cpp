@@ -318,14 +318,6 @@ void ParticleModule::pre_step() {
   if (injector_->inject(solver_->particles(), solver_->time()) > 0) solver_->request_rebuild();
 }
 
-void ParticleModule::save(io::State& s) const {
-  if (injector_) injector_->save(s, "particles/inject/");
-}
-
-void ParticleModule::load(const io::State& s) {
-  if (injector_) injector_->load(s, "particles/inject/");
-}
-
 void ParticleModule::generate(std::vector<InitialParticle>& out) const {
   const int dim = cfg_.dimension;
   out.clear();
@@ -702,6 +694,20 @@ double ParticleModule::memory_bytes() const {
     n = init_.count >= 0 ? static_cast<double>(init_.count) : init_.solid_fraction * vol / vp;
   if (injector_) n += injector_->expected_count();  // the steady count of the injection
   return n * (200.0 + 2 * 190.0);
+}
+
+void ParticleModule::save(io::State& s) const {
+  const std::string prefix = name() + "/";
+  solver_->save(s, prefix);
+  s.put_scalar(prefix + "kinetic_energy_initial", ke0_);
+  if (injector_) injector_->save(s, prefix + "inject/");
+}
+
+void ParticleModule::load(const io::State& s) {
+  const std::string prefix = name() + "/";
+  solver_->load(s, prefix);  // time and store first: the injector continues from them
+  ke0_ = s.scalar(prefix + "kinetic_energy_initial");
+  if (injector_) injector_->load(s, prefix + "inject/");
 }
 
 std::string ParticleModule::progress_note() const {

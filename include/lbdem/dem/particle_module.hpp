@@ -65,6 +65,7 @@ class ParticleModule : public scene::Module {
   void results(scene::NamedValues& out) const override;
   double memory_bytes() const override;
   std::string progress_note() const override;
+  /// Checkpoint: the solver's full state (DemSolver::save) and the injector's under "particles/".
   void save(io::State& s) const override;
   void load(const io::State& s) override;
 
