@@ -18,8 +18,9 @@ assumptions are stated in each deck's header and in docs/paper-comparison.md:
   steps are ≈ 1e-7 s once read as dimensionless, physics.md §1.6 item 3).
 
 Quick variants (inputs/paper/quick/) keep geometry, U, φ, γ and the solid fraction and change
-only what sets the cost: E*/100 (the DEM step grows 5x), a shorter run (2D: t_2D = 30, 3D:
-t_3D = 12, each past the filling), and in 3D two-way a coarser fluid grid (dx = 20 µm).
+only what sets the cost: E*/100 (the DEM step grows 5x), a shorter run (2D: t_2D = 15,
+statistics from t_2D = 6; 3D: t_3D = 4, statistics from t_3D = 2, half a flow-through: the
+pipe is still filling), and in 3D two-way a coarser fluid grid (dx = 20 µm).
 --check: exit 1 when a committed deck differs from what this script writes (a test runs it).
 """
 import argparse
@@ -64,9 +65,11 @@ def deck(name, dim, u, phi, t_end_dimless, two_way, quick):
     E = E_STAR / (100.0 if quick else 1.0)
     gamma = phi * RHO_P * u * u * R_STAR
     if quick:
-        t_end_dimless = 30.0 if dim == "2d" else 12.0
+        t_end_dimless = 15.0 if dim == "2d" else 4.0
     t_end = t_end_dimless * W / u
-    t_start = (10.0 if dim == "2d" else 8.0) * W / u  # statistics after the filling
+    # statistics after the filling (t_2D = 10, t_3D = 8: one flow-through); quick: once the
+    # front has passed the planes' region (2D: x/H = 6 at t_2D = 4 on the centre line)
+    t_start = ((6.0 if dim == "2d" else 2.0) if quick else (10.0 if dim == "2d" else 8.0)) * W / u
     lam = E / (RHO_P * u * u)
     tag = f"{name} ({dim.upper()}, {'two-way CFD-DEM' if two_way else 'one-way DEM'})"
     lines = [

@@ -376,7 +376,7 @@ def write_report(sets, refs, stiff, figs, args):
     print("wrote docs/paper-comparison.md")
 
 
-STAT_START = {2: 10.0, 3: 8.0}
+STAT_START = {2: 6.0, 3: 2.0}  # the quick decks' [analysis] start, in t_2D and t_3D
 
 
 def findings(q, refs):
@@ -546,8 +546,9 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
 - **End times.** t_2D = Ut/H = 116/155/235 (≈ 10 s for every case), t_3D = Ut/(2R) = 50
   (4.29 s at Re 0.75, 2.14 s at Re 1.5; the paper does not state the length scale).
   Statistics start after the filling: t_2D = 10, t_3D = 8 (one flow-through).
-- **Quick decks** (`inputs/paper/quick/`): E*/100 (λ/100; the DEM step grows 5×), t_2D = 30 or
-  t_3D = 12, and dx = 20 µm for the two-way fluid. Softer particles stick more easily (the
+- **Quick decks** (`inputs/paper/quick/`): E*/100 (λ/100; the DEM step grows 5×), t_2D = 15
+  (statistics from t_2D = 6) or t_3D = 4 (statistics from t_3D = 2: the pipe is still filling,
+  so 3D N̄_tot is not a steady value), and dx = 20 µm for the two-way fluid. Softer particles stick more easily (the
   sticking velocity scales as E*^(-1/3)); the stiffness table below measures what that changes.
 """
 
