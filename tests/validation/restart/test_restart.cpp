@@ -31,6 +31,15 @@ const Case kPipe{"pipe_twoway_3d.toml",
 const Case kSettling{"settling_3d.toml",
                      {"geometry.cells_across=16", "output.series_every=1e-4", "output.every=3e-4"}};
 
+/// (d) The paper's quick 2D case A.4 (inlet, outlet, injection, freeze wall, analysis): a random
+/// fill at the paper's area fraction so that aggregates cross the analysis planes within the
+/// test, and an injection rate 200× the deck's so that the crowded slab delays particles.
+const Case kPaper2d{
+    "paper/quick/2d_A4.toml",
+    {"particles.init.mode=\"random\"", "particles.init.solid_fraction=0.1",
+     "particles.inject.rate=2e5", "analysis.start=0", "analysis.every=5e-6",
+     "particles.neighbor.skin=2e-7", "output.series_every=2.5e-5", "output.every=2.5e-4"}};
+
 /// Uninterrupted N steps vs N/2 + restart to N, at `threads`. Returns the wall time.
 double check_restart(const Case& c, long n, int threads, const std::string& tag) {
   TempDir dir(tag + "_t" + std::to_string(threads));
@@ -71,6 +80,10 @@ TEST(Restart, DemBoxWithJkrContactsAndWallsIsBitwise) {
 
 TEST(Restart, OneWayChannel2dIsBitwise) {
   check_case(kChannel, 40, "channel_oneway_2d");
+}
+
+TEST(Restart, PaperChannelWithInjectionAndAnalysisIsBitwise) {
+  check_case(kPaper2d, 800, "paper_2d_A4");
 }
 
 TEST(Restart, TwoWayPipe3dIsBitwise) {
