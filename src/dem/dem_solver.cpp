@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -24,6 +25,11 @@ void dispatch(F&& f, BoolPack<Bs...>, bool b, R... r) {
     dispatch(f, BoolPack<Bs..., true>{}, r...);
   else
     dispatch(f, BoolPack<Bs..., false>{}, r...);
+}
+
+using Clock = std::chrono::steady_clock;
+inline double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
 }
 
 inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
@@ -50,87 +56,149 @@ void DemSolver::initialize() {
 }
 
 void DemSolver::step() {
+  // One team per step (issue 8): the first half kick and the drift, then — unless this step
+  // rebuilds the neighbour list or must call the force hook — the pair sweep and the gather +
+  // wall sweep + second half kick, all as static `omp for` inside one `omp parallel`. Barriers
+  // only where the data flow needs them: after the drift (largest displacement, the partners'
+  // positions) and after the pair sweep (pf_). Any thread count gives the same bits: every loop
+  // writes per-particle or per-pair slots only, and the one reduction (max) is exact.
   if (!initialized_) initialize();
-  const Real dt = cfg_.dt, half = 0.5 * dt;
+  const auto t0 = Clock::now();
+  const Real dt = cfg_.dt;
   const std::size_t n = p_.size();
   const Real lim2 = 0.25 * cfg_.skin * cfg_.skin;
   // Particles inserted since the last rebuild: room for their packed positions, and a rebuild
   // before the force evaluation (the neighbour list does not know them yet).
   if (posr_.size() < n) posr_.resize(n);
   if (nl_.first.size() != n + 1) need_rebuild_ = true;
-  ParticleStore& P = p_;
+  const bool drag = drag_on_;
+  if (drag) ensure_drag_storage(n);
+  // The hook's last arrays stay valid for this step unless a rebuild reorders the slots (its
+  // predicates depend on the slot order and the fluid step, not on x or v): a step that
+  // rebuilds asks it again in compute_forces.
+  const bool hook_call = hook_call_needed();
+  const bool remove_x = cfg_.remove_outside_x;
   Real maxd2 = 0;
-  if (drag_on_) {
-    first_kick_drag(maxd2);
-  } else {
-    // Raw restrict pointers: lets the compiler keep them in registers and vectorise (perf showed
-    // the vector data pointers reloaded every iteration).
-    Real* __restrict x = P.x.data();
-    Real* __restrict y = P.y.data();
-    Real* __restrict z = P.z.data();
-    Real* __restrict vx = P.vx.data();
-    Real* __restrict vy = P.vy.data();
-    Real* __restrict vz = P.vz.data();
-    Real* __restrict wx = P.wx.data();
-    Real* __restrict wy = P.wy.data();
-    Real* __restrict wz = P.wz.data();
-    const Real* __restrict fx = P.fx.data();
-    const Real* __restrict fy = P.fy.data();
-    const Real* __restrict fz = P.fz.data();
-    const Real* __restrict tx = P.tx.data();
-    const Real* __restrict ty = P.ty.data();
-    const Real* __restrict tz = P.tz.data();
-    const Real* __restrict im = P.inv_m.data();
-    const Real* __restrict iI = P.inv_I.data();
-    const Real* __restrict xb = P.xb.data();
-    const Real* __restrict yb = P.yb.data();
-    const Real* __restrict zb = P.zb.data();
-    const std::uint8_t* __restrict fl = P.flags.data();
-    const Real* __restrict rr = P.r.data();
-    PosR* __restrict pr = posr_.data();
-    // First half kick + drift (physics.md §4.2). Frozen particles have v = ω = 0 and driven ones
-    // keep their velocity: the kick is multiplied by 0 for both (branch-free). In 2D, F_z and
-    // T_x, T_y are zero (particle_sweep), so v_z = ω_x = ω_y = 0 stay exact.
-#pragma omp parallel for schedule(static) reduction(max : maxd2) if (n >= kParallelMin)
-    for (std::size_t i = 0; i < n; ++i) {
-      const Real mk = (fl[i] & (kFrozen | kDriven)) ? 0.0 : 1.0;
-      const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
-      vx[i] += hm * fx[i];
-      vy[i] += hm * fy[i];
-      vz[i] += hm * fz[i];
-      wx[i] += hI * tx[i];
-      wy[i] += hI * ty[i];
-      wz[i] += hI * tz[i];
-      x[i] += dt * vx[i];
-      y[i] += dt * vy[i];
-      z[i] += dt * vz[i];
-      const Real dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
-      maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
-      pr[i] = PosR{x[i], y[i], z[i], rr[i]};
-    }
-  }
   int leave = 0;
-  if (cfg_.remove_outside_x) {
-    const Real xlo = cfg_.lo[0], xhi = cfg_.hi[0];
-    for (std::size_t i = 0; i < n; ++i)
-      if (P.x[i] > xhi || P.x[i] < xlo) {
-        P.flags[i] = static_cast<std::uint8_t>(P.flags[i] | kRemove);
-        leave = 1;
-      }
+  bool split = false;
+  froze_flag_ = 0;
+  probe_hit_flag_ = 0;
+  Clock::time_point t1 = t0;
+#pragma omp parallel if (n >= kStepParallelMin)
+  {
+    if (drag)
+      first_kick_drag(maxd2);  // ends with the barrier of its reduction
+    else
+      kick_drift(maxd2);
+    if (remove_x) {
+#pragma omp single
+      leave = mark_outside_x();
+    }
+    // Every thread takes the same decision from the same shared values.
+    const bool s = hook_call || need_rebuild_ || leave || maxd2 > lim2;
+#pragma omp master
+    {
+      split = s;
+      times_.team = omp_get_num_threads();
+      t1 = Clock::now();
+    }
+    if (!s) force_team(true);
   }
   time_ += dt;
   ++steps_;
-  if (need_rebuild_ || leave || maxd2 > lim2) rebuild();
-  compute_forces(true);
+  times_.integrate += seconds(t0, t1);
+  if (split) {
+    if (need_rebuild_ || leave || maxd2 > lim2) {
+      rebuild();
+      times_.neighbors += seconds(t1, Clock::now());
+    }
+    compute_forces(true);
+  } else {
+    if (froze_flag_) need_rebuild_ = true;
+    wall_probe_active_ = probe_hit_flag_ != 0;
+    times_.contacts += seconds(t1, Clock::now());
+  }
+  ++times_.steps;
 }
 
-void DemSolver::first_kick_drag(Real& maxd2_out) {
+bool DemSolver::hook_call_needed() const {
+  const std::size_t n = p_.size();
+  if (!external_) return false;
+  if (!(ext_[0].size() == n && external_->add_unchanged(p_))) return true;
+  return external_->has_drag() && !(drag_[0].size() == n && external_->drag_unchanged(p_));
+}
+
+int DemSolver::mark_outside_x() {
+  int leave = 0;
+  ParticleStore& P = p_;
+  const Real xlo = cfg_.lo[0], xhi = cfg_.hi[0];
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (P.x[i] > xhi || P.x[i] < xlo) {
+      P.flags[i] = static_cast<std::uint8_t>(P.flags[i] | kRemove);
+      leave = 1;
+    }
+  return leave;
+}
+
+void DemSolver::kick_drift(Real& maxd2) {
+  // Called by every thread of the step's team (orphaned `omp for`).
+  const Real dt = cfg_.dt, half = 0.5 * dt;
+  const std::size_t n = p_.size();
+  ParticleStore& P = p_;
+  // Raw restrict pointers: lets the compiler keep them in registers and vectorise (perf showed
+  // the vector data pointers reloaded every iteration).
+  Real* __restrict x = P.x.data();
+  Real* __restrict y = P.y.data();
+  Real* __restrict z = P.z.data();
+  Real* __restrict vx = P.vx.data();
+  Real* __restrict vy = P.vy.data();
+  Real* __restrict vz = P.vz.data();
+  Real* __restrict wx = P.wx.data();
+  Real* __restrict wy = P.wy.data();
+  Real* __restrict wz = P.wz.data();
+  const Real* __restrict fx = P.fx.data();
+  const Real* __restrict fy = P.fy.data();
+  const Real* __restrict fz = P.fz.data();
+  const Real* __restrict tx = P.tx.data();
+  const Real* __restrict ty = P.ty.data();
+  const Real* __restrict tz = P.tz.data();
+  const Real* __restrict im = P.inv_m.data();
+  const Real* __restrict iI = P.inv_I.data();
+  const Real* __restrict xb = P.xb.data();
+  const Real* __restrict yb = P.yb.data();
+  const Real* __restrict zb = P.zb.data();
+  const std::uint8_t* __restrict fl = P.flags.data();
+  const Real* __restrict rr = P.r.data();
+  PosR* __restrict pr = posr_.data();
+  // First half kick + drift (physics.md §4.2). Frozen particles have v = ω = 0 and driven ones
+  // keep their velocity: the kick is multiplied by 0 for both (branch-free). In 2D, F_z and
+  // T_x, T_y are zero (particle_sweep), so v_z = ω_x = ω_y = 0 stay exact.
+#pragma omp for schedule(static) reduction(max : maxd2)
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real mk = (fl[i] & (kFrozen | kDriven)) ? 0.0 : 1.0;
+    const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
+    vx[i] += hm * fx[i];
+    vy[i] += hm * fy[i];
+    vz[i] += hm * fz[i];
+    wx[i] += hI * tx[i];
+    wy[i] += hI * ty[i];
+    wz[i] += hI * tz[i];
+    x[i] += dt * vx[i];
+    y[i] += dt * vy[i];
+    z[i] += dt * vz[i];
+    const Real dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
+    maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
+    pr[i] = PosR{x[i], y[i], z[i], rr[i]};
+  }
+}
+
+void DemSolver::first_kick_drag(Real& maxd2) {
   // First half kick with the drag of the last evaluation (K, u in drag_), integrated exactly
   // (drag_kick.hpp), then the same drift as the plain loop. Moving particles accumulate the exact
   // ODE impulse m (v' − v) − F h; frozen and driven ones are not kicked but still exchange
   // momentum with the fluid: J += K (u − v) h. In 2D there is no drag along z (v_z stays 0).
+  // Called by every thread of the step's team (orphaned `omp for`); step() sized the arrays.
   const std::size_t n = p_.size();
-  ensure_drag_storage(n);
   const Real dt = cfg_.dt, half = 0.5 * dt;
   const bool three_d = cfg_.dimension != 2;
   ParticleStore& P = p_;
@@ -171,8 +239,7 @@ void DemSolver::first_kick_drag(Real& maxd2_out) {
   const Real* __restrict ex0 = have_ext ? ext_[0].data() : nullptr;
   const Real* __restrict ex1 = have_ext ? ext_[1].data() : nullptr;
   const Real* __restrict ex2 = have_ext ? ext_[2].data() : nullptr;
-  Real maxd2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : maxd2) if (n >= kParallelMin)
+#pragma omp for schedule(static) reduction(max : maxd2)
   for (std::size_t i = 0; i < n; ++i) {
     // Frozen and driven: the kick is multiplied by 0 (c = 0), as in the plain loop.
     const bool fixed = fl[i] & (kFrozen | kDriven);
@@ -211,7 +278,6 @@ void DemSolver::first_kick_drag(Real& maxd2_out) {
     maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
     pr[i] = PosR{x[i], y[i], z[i], rr[i]};
   }
-  maxd2_out = maxd2;
 }
 
 void DemSolver::ensure_drag_storage(std::size_t n) {
@@ -368,7 +434,8 @@ void DemSolver::pair_sweep() {
   const Real* __restrict WX = P.wx.data();
   const Real* __restrict WY = P.wy.data();
   const Real* __restrict WZ = P.wz.data();
-#pragma omp for schedule(static)  // orphaned: the team is opened once in compute_forces
+  // Orphaned, in the team of step() or compute_forces; its barrier orders it before the gather.
+#pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (first[i] == first[i + 1]) continue;  // no pairs: particle_sweep starts from zero
     V3 Fo{}, To{};
@@ -449,7 +516,8 @@ void DemSolver::particle_sweep(bool kick) {
   const Real* __restrict dux = drag_[1].data();
   const Real* __restrict duy = drag_[2].data();
   const Real* __restrict duz = drag_[3].data();
-#pragma omp for schedule(static)  // orphaned: the team is opened once in compute_forces
+  // Orphaned, in the team of step() or compute_forces; nowait: the team ends right after.
+#pragma omp for schedule(static) nowait
   for (std::size_t i = 0; i < n; ++i) {
     // Fixed-order gather (physics.md §4.9): the pairs where i is first were summed by
     // pair_sweep (in fx..tz); subtract those where it is second, in CSR order.
@@ -554,6 +622,7 @@ void DemSolver::particle_sweep(bool kick) {
 }
 
 void DemSolver::compute_forces(bool kick) {
+  const auto t0 = Clock::now();
   const std::size_t n = p_.size();
   // The hook's arrays are kept when it says the values are those of its last call for the
   // same slots (a rebuild in this step reorders them: the hook sees it in the store).
@@ -572,35 +641,38 @@ void DemSolver::compute_forces(bool kick) {
     external_->drag(p_, time_,
                     DragArrays{drag_[0].data(), drag_[1].data(), drag_[2].data(), drag_[3].data()});
   }
-  const ContactChoice& c = cfg_.choice;
+  const auto t1 = Clock::now();
   froze_flag_ = 0;
   probe_hit_flag_ = 0;
-  // One team for both sweeps (one fork/join per force evaluation instead of two); the
-  // implicit barrier of the pair sweep's `omp for` orders it before the gather.
-#pragma omp parallel if (n >= kParallelMin)
-  {
-    if (mono_)
-      dispatch(
-          [&]<bool A, bool B, bool C>(BoolPack<A, B, C>) {
-            pair_sweep<contact::Slots<A, B, C, false, false>, true>();
-          },
-          BoolPack<>{}, c.jkr, c.damping, c.tangential);
-    else
-      dispatch([&]<bool A, bool B, bool C, bool D, bool E>(
-                   BoolPack<A, B, C, D, E>) { pair_sweep<contact::Slots<A, B, C, D, E>, false>(); },
-               BoolPack<>{}, c.jkr, c.damping, c.tangential, c.rolling, c.twisting);
-    if (cfg_.walls.empty()) {
-      particle_sweep<contact::Slots<false, false, false, false, false>, false>(kick);
-    } else {
-      dispatch(
-          [&]<bool A, bool B, bool C, bool D, bool E>(BoolPack<A, B, C, D, E>) {
-            particle_sweep<contact::Slots<A, B, C, D, E>, true>(kick);
-          },
-          BoolPack<>{}, c.wall_jkr, c.damping, c.tangential, c.rolling && c.wall_jkr, c.twisting);
-    }
-  }
+#pragma omp parallel if (n >= kStepParallelMin)
+  force_team(kick);
   if (froze_flag_) need_rebuild_ = true;
   wall_probe_active_ = probe_hit_flag_ != 0;
+  times_.hooks += seconds(t0, t1);
+  times_.contacts += seconds(t1, Clock::now());
+}
+
+void DemSolver::force_team(bool kick) {
+  // Both sweeps in the calling team: the implicit barrier of the pair sweep's `omp for` orders
+  // it before the gather.
+  const ContactChoice& c = cfg_.choice;
+  if (mono_)
+    dispatch([&]<bool A, bool B, bool C>(
+                 BoolPack<A, B, C>) { pair_sweep<contact::Slots<A, B, C, false, false>, true>(); },
+             BoolPack<>{}, c.jkr, c.damping, c.tangential);
+  else
+    dispatch([&]<bool A, bool B, bool C, bool D, bool E>(
+                 BoolPack<A, B, C, D, E>) { pair_sweep<contact::Slots<A, B, C, D, E>, false>(); },
+             BoolPack<>{}, c.jkr, c.damping, c.tangential, c.rolling, c.twisting);
+  if (cfg_.walls.empty()) {
+    particle_sweep<contact::Slots<false, false, false, false, false>, false>(kick);
+  } else {
+    dispatch(
+        [&]<bool A, bool B, bool C, bool D, bool E>(BoolPack<A, B, C, D, E>) {
+          particle_sweep<contact::Slots<A, B, C, D, E>, true>(kick);
+        },
+        BoolPack<>{}, c.wall_jkr, c.damping, c.tangential, c.rolling && c.wall_jkr, c.twisting);
+  }
 }
 
 DemStats DemSolver::stats() const {

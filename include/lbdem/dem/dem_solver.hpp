@@ -74,6 +74,22 @@ struct DemConfig {
   V3 gravity;                 ///< m/s², body force per unit mass
 };
 
+/// Particles from which DemSolver::step() runs its one team per step on every thread (below: one
+/// thread). One parallel region per step with two barriers costs a few microseconds; from a few
+/// hundred particles the sweeps are worth it (docs/performance.md, "Time to solution").
+inline constexpr std::size_t kStepParallelMin = 256;
+
+/// Wall time of the solver's phases, accumulated since construction (s; steady_clock at phase
+/// boundaries, never inside a particle loop). Diagnostics only: not part of the state.
+struct DemPhaseTimes {
+  double integrate = 0;  ///< first half kick + drift (the fork of the step's team included)
+  double neighbors = 0;  ///< neighbour rebuilds (sort, list, history carried over)
+  double contacts = 0;   ///< pair sweep + gather + wall sweep + second half kick
+  double hooks = 0;      ///< external-force calls (fluid drag and stresses from the coupling)
+  long steps = 0;
+  int team = 0;  ///< threads of the last step's team (1 below kStepParallelMin)
+};
+
 /// Statistics for series.csv and the checks (all deterministic: serial sums).
 struct DemStats {
   Real kinetic_energy = 0;  ///< J, translational + rotational
@@ -114,6 +130,7 @@ class DemSolver {
   void request_rebuild() { need_rebuild_ = true; }
 
   DemStats stats() const;
+  const DemPhaseTimes& phase_times() const { return times_; }
   long removed() const { return removed_; }
   long rebuilds() const { return rebuilds_; }
   std::size_t pair_count() const { return nl_.pi.size(); }
@@ -157,6 +174,14 @@ class DemSolver {
   void particle_sweep(bool kick);
   void dispatch_pairs();
   void dispatch_particles(bool kick);
+  /// Both force sweeps, called by every thread of a team (step() or compute_forces).
+  void force_team(bool kick);
+  /// First half kick + drift without drag (orphaned `omp for`, max displacement² reduced).
+  void kick_drift(Real& maxd2);
+  /// Whether compute_forces would call the hook (its arrays are not those of its last call).
+  bool hook_call_needed() const;
+  /// Flag particles outside [lo, hi] along x for removal; 1 if any.
+  int mark_outside_x();
 
   DemConfig cfg_;
   ParticleStore p_;
@@ -184,8 +209,8 @@ class DemSolver {
   /// kick and by the first half kick of the next step. Refilled at every evaluation, so they
   /// need not follow permute() (the rebuild comes between the first kick and the evaluation).
   std::vector<Real> drag_[4];
-  bool drag_on_ = false;  ///< drag_ holds the drag of the last evaluation
-  void first_kick_drag(Real& maxd2);
+  bool drag_on_ = false;              ///< drag_ holds the drag of the last evaluation
+  void first_kick_drag(Real& maxd2);  ///< orphaned `omp for`, like kick_drift
   void ensure_drag_storage(std::size_t n);
   Real time_ = 0;
   long steps_ = 0, removed_ = 0, rebuilds_ = 0;
@@ -196,6 +221,7 @@ class DemSolver {
   contact::ContactOut wall_probe_out_{};
   bool wall_probe_active_ = false;
   int froze_flag_ = 0, probe_hit_flag_ = 0;  ///< set inside the force sweep (atomic writes)
+  DemPhaseTimes times_;  ///< diagnostics only (not checkpointed: no effect on the state)
 };
 
 }  // namespace lbdem::dem

@@ -5,3 +5,6 @@ target_compile_definitions(test_dem_two_body PRIVATE LBDEM_INPUTS_DIR="${PROJECT
 lbdem_add_test(test_dem_box SOURCES test_dem_box.cpp LIBS lbdem_dem lbdem_scene
                LABEL validation TIMEOUT 600)
 target_compile_definitions(test_dem_box PRIVATE LBDEM_INPUTS_DIR="${PROJECT_SOURCE_DIR}/inputs")
+lbdem_add_test(test_dem_threads SOURCES test_dem_threads.cpp LIBS lbdem_dem lbdem_scene
+               LABEL validation TIMEOUT 300)
+target_compile_definitions(test_dem_threads PRIVATE LBDEM_INPUTS_DIR="${PROJECT_SOURCE_DIR}/inputs")
