@@ -19,7 +19,8 @@ if(LBDEM_WITH_COUPLING)
 endif()
 
 add_library(lbdem_scene STATIC scene/simulation.cpp scene/schema.cpp scene/modules.cpp
-  scene/progress.cpp $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/coupled_bench.cpp>)
+  scene/progress.cpp $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/coupled_bench.cpp>
+  $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/channel_bench.cpp>)
 target_link_libraries(lbdem_scene PUBLIC lbdem_core lbdem_io
   $<$<BOOL:${LBDEM_WITH_FLUID}>:lbdem_fluid>
   $<$<BOOL:${LBDEM_WITH_DEM}>:lbdem_dem>

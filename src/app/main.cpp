@@ -64,10 +64,11 @@ int main(int argc, char** argv) {
   BenchOptions bopt;
   std::string what;
   auto* bench = app.add_subcommand(
-      "bench", "benchmarks: MLUPS vs bandwidth roofline, particle-steps/s, coupled step");
+      "bench",
+      "benchmarks: MLUPS vs bandwidth roofline, particle-steps/s, coupled step, time to solution");
   std::vector<std::string> bench_names;
-  for (const auto& m : scene::module_registry()) bench_names.push_back(m.bench_name);
-  bench->add_option("what", what, "fluid | dem | coupled")
+  for (const auto& b : scene::bench_registry()) bench_names.push_back(b.name);
+  bench->add_option("what", what, "fluid | dem | coupled | channel")
       ->required()
       ->check(CLI::IsMember(bench_names));
   bench->add_flag("--json", bopt.json, "one JSON object per line");
@@ -91,8 +92,8 @@ int main(int argc, char** argv) {
       return scene::run(deck, ropt);
     }
     if (*bench) {
-      for (const auto& m : scene::module_registry())
-        if (m.bench_name == what && m.compiled) return m.bench(bopt);
+      for (const auto& b : scene::bench_registry())
+        if (b.name == what && b.compiled) return b.run(bopt);
       fmt::print(stderr, "lbdem bench: the module of '{}' was not built\n", what);
       return kExitFailure;
     }

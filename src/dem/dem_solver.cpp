@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <numeric>
+#include <string>
 
 #include "lbdem/dem/drag_kick.hpp"
 
@@ -41,6 +43,9 @@ inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
 }  // namespace
 
 DemSolver::DemSolver(DemConfig cfg) : cfg_(std::move(cfg)) {
+  // LBDEM_DEM_TEAM=all: always the full team (thread-scaling measurements).
+  if (const char* e = std::getenv("LBDEM_DEM_TEAM"); e && std::string(e) == "all")
+    team_.adaptive = false;
   p_.n_walls = static_cast<int>(cfg_.walls.size());
   Real dc = 0;
   if (cfg_.choice.jkr && cfg_.max_radius > 0)
@@ -84,7 +89,8 @@ void DemSolver::step() {
   froze_flag_ = 0;
   probe_hit_flag_ = 0;
   Clock::time_point t1 = t0;
-#pragma omp parallel if (n >= kStepParallelMin)
+  const int team = pick_team(n);
+#pragma omp parallel num_threads(team) if (team > 1)
   {
     if (drag)
       first_kick_drag(maxd2);  // ends with the barrier of its reduction
@@ -119,6 +125,68 @@ void DemSolver::step() {
     times_.contacts += seconds(t1, Clock::now());
   }
   ++times_.steps;
+  record_team(seconds(t0, Clock::now()));
+}
+
+namespace {
+constexpr int kTeamWindow = 64;                           // steps per measured window
+constexpr long kTeamProbe = 2048, kTeamProbeMax = 65536;  // steps between probes of the other team
+}  // namespace
+
+int DemSolver::pick_team(std::size_t n) {
+  // Windows of kTeamWindow steps: one thread first, then the full team, then the faster of the
+  // two, with a window of the slower one (a probe) every probe_every steps: doubled, up to
+  // kTeamProbeMax, each time the probe loses by more than 2×, and back to kTeamProbe when it
+  // wins. A window that is clearly losing ends early (record_team), so a team that a loaded
+  // machine makes ten times slower costs a few steps, not a window.
+  TeamChoice& c = team_;
+  const int all = omp_get_max_threads();
+  if (n < kStepParallelMin || all == 1) return c.size = 1;
+  if (!c.adaptive) return c.size = all;
+  if (c.window != 1 && c.window != all) {  // first call, or the thread count changed
+    c = TeamChoice{};
+    c.window = all, c.left = 0;
+  }
+  if (c.left == 0) {
+    const bool have1 = c.per_step[0] >= 0, haveT = c.per_step[1] >= 0;
+    c.probe = false;
+    if (!have1) {
+      c.window = 1;
+    } else if (!haveT) {
+      c.window = all;
+    } else {
+      const int faster = c.per_step[0] < c.per_step[1] ? 1 : all;
+      c.probe = steps_ >= c.next_probe;
+      c.window = c.probe ? (faster == 1 ? all : 1) : faster;
+    }
+    c.left = kTeamWindow;
+    c.acc = 0;
+  }
+  return c.size = c.window;
+}
+
+void DemSolver::record_team(double step_s) {
+  TeamChoice& c = team_;
+  if (!c.adaptive || c.left == 0 || c.size != c.window) return;
+  c.acc += step_s;
+  --c.left;
+  const int k = c.window == 1 ? 0 : 1;
+  const double other = c.per_step[1 - k];
+  const int done = kTeamWindow - c.left;
+  // Lost already: slower than the other team's whole window, or 4× slower after 4 steps.
+  const bool lost =
+      other >= 0 && (c.acc > other * kTeamWindow || (done >= 4 && c.acc > 4 * other * done));
+  if (c.left > 0 && !lost) return;
+  c.left = 0;
+  const double mean = c.acc / done;
+  c.per_step[k] = mean;
+  if (other < 0) return;  // the other team not measured yet
+  if (c.probe_every == 0) c.probe_every = kTeamProbe;
+  if (mean > 2 * other)
+    c.probe_every = std::min(2 * c.probe_every, kTeamProbeMax);  // a clear loser: look less
+  else if (c.probe && mean < other)
+    c.probe_every = kTeamProbe;  // the probe won: it is the faster team from now on
+  if (c.probe || c.next_probe == 0) c.next_probe = steps_ + c.probe_every;
 }
 
 bool DemSolver::hook_call_needed() const {
@@ -644,7 +712,9 @@ void DemSolver::compute_forces(bool kick) {
   const auto t1 = Clock::now();
   froze_flag_ = 0;
   probe_hit_flag_ = 0;
-#pragma omp parallel if (n >= kStepParallelMin)
+  // The team of this step (step() picked it; initialize(): the full team from the threshold).
+  const int team = steps_ > 0 ? team_.size : n >= kStepParallelMin ? omp_get_max_threads() : 1;
+#pragma omp parallel num_threads(team) if (team > 1)
   force_team(kick);
   if (froze_flag_) need_rebuild_ = true;
   wall_probe_active_ = probe_hit_flag_ != 0;

@@ -49,4 +49,15 @@ const std::vector<ModuleEntry>& module_registry() {
   return registry;
 }
 
+std::vector<BenchEntry> bench_registry() {
+  std::vector<BenchEntry> b;
+  for (const ModuleEntry& m : module_registry()) b.push_back({m.bench_name, m.compiled, m.bench});
+  BenchEntry channel{"channel", false, nullptr};
+#if LBDEM_WITH_COUPLING
+  channel.compiled = true, channel.run = run_channel_bench;
+#endif
+  b.push_back(channel);
+  return b;
+}
+
 }  // namespace lbdem::scene

@@ -292,7 +292,7 @@ int run(const Deck& deck, const RunOptions& opt) {
         const std::string n = m->progress_note();
         if (!n.empty()) note += (note.empty() ? "" : " ") + n;
       }
-      progress.update(step, t, st.wall_s, st.cell_updates, note);
+      progress.update(step, t, st.wall_s, st.cell_updates, note, &scene);
     }
   } catch (const WatchdogError& e) {
     progress.finish();
@@ -319,8 +319,9 @@ int run(const Deck& deck, const RunOptions& opt) {
   write_run_json(dir, deck, report, scene, st);
   if (opt.progress)
     for (const auto& [k, v] : st.results) fmt::print("result {} = {:.6g}\n", k, v);
-  fmt::print("lbdem: {} steps in {:.3f} s ({:.2f} MLUPS); output in {}\n", st.step, st.wall_s,
-             st.wall_s > 0 ? st.cell_updates / st.wall_s / 1e6 : 0.0, dir.string());
+  fmt::print("lbdem: {}; output in {}\n",
+             progress.summary(st.step, double(st.step) * scene.dt, st.wall_s, st.cell_updates),
+             dir.string());
   return kExitOk;
 }
 

@@ -167,9 +167,13 @@ def thread_count_does_not_change_results(out):
 @case
 def dem_deck_runs_and_writes_particles(out):
     deck = ROOT / "inputs/dem_box_agglomeration.toml"
-    lbdem("run", deck, "--out", out, "--quiet", "--set", "simulation.steps=200",
-          "--set", "output.frames=1", expect=0)
+    p = lbdem("run", deck, "--out", out, "--quiet", "--set", "simulation.steps=200",
+              "--set", "output.frames=1", expect=0)
     check((out / "particles_000000.vtp").exists(), "missing particles_000000.vtp")
+    # The summary gives the particle rate (1000 particles x 200 steps), not "0.00 MLUPS".
+    summary = [l for l in p.stdout.splitlines() if l.startswith("lbdem: 200 steps in")]
+    check(summary and "particle-steps/s" in summary[0] and "sim/h" in summary[0]
+          and "MLUPS" not in summary[0], p.stdout[-500:])
     header = (out / "series.csv").read_text().splitlines()[0]
     check("particles" in header or "n_" in header, header)
 
@@ -178,7 +182,10 @@ def dem_deck_runs_and_writes_particles(out):
 def bench_quick_prints_json_fields(out):
     fields = {"fluid": ["lattice", "cells", "threads", "mlups", "bandwidth_gbs", "roofline_mlups",
                         "fraction"],
-              "dem": ["n", "fraction", "threads", "particle_steps_per_s"]}
+              "dem": ["n", "fraction", "threads", "particle_steps_per_s"],
+              "channel": ["scene", "n", "threads", "sim_s_per_wall_s", "full_case_wall_s",
+                          "fluid_share", "neighbors_share", "contacts_share", "coupling_share",
+                          "integration_share", "analysis_share", "output_share"]}
     for what, need in fields.items():
         p = lbdem("bench", what, "--quick", "--json", expect=0)
         rows = [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
@@ -190,6 +197,12 @@ def bench_quick_prints_json_fields(out):
                 check(r["mlups"] > 0, r)
             if what == "dem":
                 check(r["particle_steps_per_s"] > 0, r)
+            if what == "channel":
+                check(r["sim_s_per_wall_s"] > 0 and r["full_case_wall_s"] > 0, r)
+                shares = sum(v for k, v in r.items() if k.endswith("_share"))
+                check(abs(shares - 1) < 0.01, f"shares add up to {shares}: {r}")
+        if what == "channel":
+            check({r["scene"] for r in rows} == {"channel2d", "pipe3d"}, rows)
 
 
 @case

@@ -131,6 +131,11 @@ class DemSolver {
 
   DemStats stats() const;
   const DemPhaseTimes& phase_times() const { return times_; }
+  /// Team size of step(): adaptive (default) runs windows of steps with the full team, now and
+  /// then one with a single thread, and keeps the faster (on a loaded machine a spinning team
+  /// can be ten times slower than one thread). Any team gives the same bits, so this changes
+  /// only the speed. Off (or LBDEM_DEM_TEAM=all in the environment): always the full team.
+  void set_adaptive_team(bool on) { team_.adaptive = on; }
   long removed() const { return removed_; }
   long rebuilds() const { return rebuilds_; }
   std::size_t pair_count() const { return nl_.pi.size(); }
@@ -222,6 +227,20 @@ class DemSolver {
   bool wall_probe_active_ = false;
   int froze_flag_ = 0, probe_hit_flag_ = 0;  ///< set inside the force sweep (atomic writes)
   DemPhaseTimes times_;  ///< diagnostics only (not checkpointed: no effect on the state)
+  /// Scratch of the adaptive team (not checkpointed: it changes the speed, never the bits).
+  struct TeamChoice {
+    bool adaptive = true;
+    int size = 1;                   ///< team of the current step
+    int window = 0;                 ///< team of the current window (0: none yet)
+    int left = 0;                   ///< steps left in the window
+    double acc = 0;                 ///< s, wall time of the window so far
+    double per_step[2] = {-1, -1};  ///< s per step, one thread / full team (-1: not measured)
+    long next_probe = 0, probe_every = 0;
+    bool probe = false;  ///< the current window runs the slower team, to measure it again
+  };
+  TeamChoice team_;
+  int pick_team(std::size_t n);     ///< team for this step (sets team_.size)
+  void record_team(double step_s);  ///< wall time of the step just run
 };
 
 }  // namespace lbdem::dem

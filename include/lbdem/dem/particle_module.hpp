@@ -56,6 +56,9 @@ class ParticleModule : public scene::Module {
   void results(scene::NamedValues& out) const override;
   double memory_bytes() const override;
   std::string progress_note() const override;
+  double particle_updates_per_step() const override {
+    return solver_ ? static_cast<double>(solver_->particles().size()) : 0.0;
+  }
 
   /// Attach forces the DEM does not know (fluid drag, ...). Its relaxation_time() enters the
   /// automatic step as the drag criterion (τ/5, physics.md §4.7); without a deck dt the step

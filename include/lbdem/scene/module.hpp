@@ -47,6 +47,8 @@ class Module {
   virtual void step() = 0;
   /// Lattice-node updates per step (for MLUPS); 0 when not a lattice module.
   virtual double cell_updates_per_step() const { return 0; }
+  /// Particles advanced per step (for particle-steps/s); 0 when the module moves no particles.
+  virtual double particle_updates_per_step() const { return 0; }
   /// Write this module's frame files into dir (atomically); return their file names
   /// (relative to dir) for run.pvd.
   virtual std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) = 0;

@@ -26,7 +26,21 @@ struct ModuleEntry {
 /// `lbdem bench coupled` (scene/coupled_bench.cpp): a composed two-way scene.
 int run_coupled_bench(const BenchOptions& options);
 
+/// `lbdem bench channel` (scene/channel_bench.cpp): time to solution of the paper's 2D channel
+/// and 3D pipe through the production loop.
+int run_channel_bench(const BenchOptions& options);
+
 /// Every module lbdem knows, compiled in or not, in the order they are built.
 const std::vector<ModuleEntry>& module_registry();
+
+/// One `lbdem bench NAME`.
+struct BenchEntry {
+  std::string name;
+  bool compiled = false;
+  int (*run)(const BenchOptions&) = nullptr;
+};
+/// Every bench: each module's own (fluid, dem, coupled), then the scenes that need several
+/// modules (channel).
+std::vector<BenchEntry> bench_registry();
 
 }  // namespace lbdem::scene

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "dem_deck_runner.hpp"
@@ -82,6 +83,7 @@ TEST(DemDeterminism, OneVsTwoThreadsBitwise) {
                                        "geometry.height=1.92e-4",
                                        "geometry.width=1.92e-4",
                                        "geometry.cells_across=16"};
+  setenv("LBDEM_DEM_TEAM", "all", 1);  // the full team on every step (no adaptive switch)
   auto run = [&](int threads) {
     omp_set_num_threads(threads);
     auto r = test::run_deck("dem_box_agglomeration.toml", ov, 1500);
@@ -108,6 +110,7 @@ TEST(DemDeterminism, OneVsTwoThreadsBitwise) {
 
 TEST(DemDeterminism, BenchSystemOneVsTwoThreadsBitwise) {
   // The periodic bench system (monodisperse fast path, no walls), 16³ particles at 0.3.
+  setenv("LBDEM_DEM_TEAM", "all", 1);  // the full team on every step (no adaptive switch)
   auto run = [&](int threads) {
     omp_set_num_threads(threads);
     const auto deck =

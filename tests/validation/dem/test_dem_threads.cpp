@@ -2,7 +2,8 @@
 // one team per step from kStepParallelMin particles, so systems of a few hundred particles now
 // run on every thread. physics.md §4.9 asks for the same bits for any thread count: each case
 // runs 1 and 2 threads from the same deck and compares every particle's x, v, ω bit for bit,
-// plus the contact counts, after a few hundred steps with adhesive contacts and walls.
+// plus the contact counts, after a few hundred steps with adhesive contacts and walls. A last
+// test lets the adaptive team switch between one thread and two during the run: same bits.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -32,6 +33,7 @@ Snapshot run(const scene::Deck& deck, int threads, long steps) {
   auto& pm = dynamic_cast<dem::ParticleModule&>(*mod);
   const auto t0 = std::chrono::steady_clock::now();
   mod->initialize();
+  pm.solver().set_adaptive_team(false);  // the full team on every step, loaded machine or not
   for (long k = 0; k < steps; ++k) mod->step();
   Snapshot s;
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -145,4 +147,31 @@ velocity_rms = 0.2
   EXPECT_LT(a.state.size(), 680u);
   EXPECT_GT(a.stats.frozen, 0);  // the freeze path ran
   EXPECT_GT(a.stats.contacts, 0);
+}
+
+TEST(DemThreads, AdaptiveTeamGivesTheSameBits) {
+  // The adaptive team (the default) runs windows of 64 steps with 2 threads and with 1 and
+  // switches between them; 600 steps hold several windows of each. Same bits as 1 thread.
+  const auto deck = scene::Deck::from_file(test::input_path("dem_box_agglomeration.toml"),
+                                           scene::full_schema(), box512({}));
+  const Snapshot a = run(deck, 1, 600);
+  omp_set_num_threads(2);
+  auto mod = dem::make_module(deck, scene::geometry_from_deck(deck));
+  auto& pm = dynamic_cast<dem::ParticleModule&>(*mod);
+  mod->initialize();
+  int teams_seen = 0;  // bit 0: a step with 1 thread, bit 1: a step with 2
+  for (int k = 0; k < 600; ++k) {
+    mod->step();
+    teams_seen |= pm.solver().phase_times().team == 1 ? 1 : 2;
+  }
+  EXPECT_EQ(teams_seen, 3) << "the adaptive team did not try both sizes";
+  const auto& p = pm.solver().particles();
+  long differ = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::array<double, 9> v = {p.x[i],  p.y[i],  p.z[i],  p.vx[i], p.vy[i],
+                                     p.vz[i], p.wx[i], p.wy[i], p.wz[i]};
+    if (std::memcmp(v.data(), a.state.at(static_cast<std::size_t>(p.id[i])).data(), sizeof(v)) != 0)
+      ++differ;
+  }
+  EXPECT_EQ(differ, 0);
 }
