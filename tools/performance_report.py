@@ -2,7 +2,8 @@
 """Run the benchmarks and refresh the generated tables in docs/performance.md.
 
     /usr/bin/python3 tools/performance_report.py [--lbdem build/release/lbdem]
-        [--only fluid|dem|lammps ...] [--repeats 3]
+        [--only fluid|dem|lammps|coupled|channel|smalldem ...] [--repeats 3]
+        [--baseline OLD_LBDEM]   (smalldem: the same bench with a binary built before a change)
 
 Each table sits between `<!-- BEGIN name -->` and `<!-- END name -->` markers in
 docs/performance.md; the prose and the notes around them are kept as they are. The raw JSON
@@ -88,6 +89,44 @@ def coupled_table(rows):
     return "\n".join(lines)
 
 
+def channel_table(rows):
+    lines = ["| scene | particles | threads | DEM team | µs per DEM step | sim s per wall s | "
+             "full case | fluid | neighbours | contacts | drag + coupling | integration | "
+             "analysis | output |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        full = r["full_case_wall_s"]
+        full_s = f"{full / 3600:.1f} h" if full >= 3600 else f"{full / 60:.1f} min"
+        pct = lambda k: f"{100 * r[k]:.0f} %"
+        lines.append(f"| {r['scene']} | {r['n']} | {r['threads']} | {r.get('dem_team', '')} | "
+                     f"{r['us_per_dem_step']:.1f} | {r['sim_s_per_wall_s']:.3g} | {full_s} | "
+                     f"{pct('fluid_share')} | {pct('neighbors_share')} | "
+                     f"{pct('contacts_share')} | {pct('coupling_share')} | "
+                     f"{pct('integration_share')} | {pct('analysis_share')} | "
+                     f"{pct('output_share')} |")
+    return "\n".join(lines)
+
+
+def smalldem_table(rows):
+    lines = ["| build | N | threads | DEM team | particle-steps/s | µs per step | "
+             "speed-up 2 vs 1 thread |", "|---|---|---|---|---|---|---|"]
+    one = {(r["build"], r["n"]): r["particle_steps_per_s"] for r in rows if r["threads"] == 1}
+    for r in rows:
+        base = one.get((r["build"], r["n"]))
+        sp = f"{r['particle_steps_per_s'] / base:.2f}" if base and r["threads"] != 1 else ""
+        lines.append(f"| {r['build']} | {r['n']} | {r['threads']} | {r.get('dem_team', '')} | "
+                     f"{r['particle_steps_per_s']:.3g} | "
+                     f"{1e6 * r['n'] / r['particle_steps_per_s']:.1f} | {sp} |")
+    return "\n".join(lines)
+
+
+def load_average():
+    try:
+        return float(Path("/proc/loadavg").read_text().split()[0])
+    except OSError:
+        return float("nan")
+
+
 def bench_env(lbdem, what, repeats, env_list):
     """bench `what` once per environment override in env_list, repeats times each."""
     runs = []
@@ -112,8 +151,10 @@ def replace_block(text, name, body):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
-    ap.add_argument("--only", nargs="*", default=["fluid", "dem", "lammps", "coupled"])
+    ap.add_argument("--only", nargs="*", default=["fluid", "dem", "lammps", "coupled", "channel"])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--baseline", help="smalldem: an lbdem built before the change, run in turn "
+                                       "with --lbdem (alternating, same machine state)")
     ap.add_argument("--from-raw", action="store_true",
                     help="rebuild the fluid/dem tables from docs/performance/*.jsonl, no run")
     args = ap.parse_args()
@@ -155,6 +196,74 @@ def main():
                              f"LBDEM_BENCH_COUPLED_DRAG and _PASSES), median of {args.repeats} "
                              f"runs:\n\n"
                              + coupled_table(rows))
+    if "channel" in args.only:
+        # The DEM team: "one" is what the DEM did below 4096 particles before the one-team step
+        # (one thread at any thread count), "all" the full team on every step, "adaptive" the
+        # default (the faster of the two, measured during the run).
+        teams = ["one", "all", "adaptive"]
+        if args.from_raw:
+            runs = bench(args.lbdem, "channel", args.repeats, True)
+        else:
+            loads = [load_average()]
+            runs = bench_env(args.lbdem, "channel", args.repeats,
+                             [{"LBDEM_DEM_TEAM": t} if t != "adaptive" else {} for t in teams])
+            loads.append(load_average())
+            for run in runs:
+                for r in run:
+                    r["load_average"] = loads
+        (raw / "channel.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run)
+                                           + "\n")
+        rows = median_rows(runs, lambda r: (r["scene"], r.get("dem_team", ""), r["threads"]),
+                           ["us_per_dem_step", "sim_s_per_wall_s", "full_case_wall_s",
+                            "fluid_share", "neighbors_share", "contacts_share", "coupling_share",
+                            "integration_share", "analysis_share", "output_share"])
+        la = runs[0][0].get("load_average") if runs and runs[0] else None
+        load = f" (1-minute load average {la[0]:.1f} before, {la[1]:.1f} after)" if la else ""
+        text = replace_block(text, "channel-bench",
+                             f"`lbdem bench channel --json` with LBDEM_DEM_TEAM = one, all, "
+                             f"unset (adaptive), median of {args.repeats} runs{load}:\n\n"
+                             + channel_table(rows))
+    if "smalldem" in args.only:
+        env = {"LBDEM_BENCH_DEM_SIZES": "8,9", "LBDEM_BENCH_DEM_FRACTIONS": "0.3",
+               "LBDEM_BENCH_DEM_STEPS": "4000"}
+        if args.from_raw:
+            runs = bench(args.lbdem, "smalldem", args.repeats, True)
+        else:
+            builds = [("after", args.lbdem, {"LBDEM_DEM_TEAM": "all"}),
+                      ("after, adaptive", args.lbdem, {})]
+            if args.baseline:
+                builds.insert(0, ("before", args.baseline, {}))
+            loads = [load_average()]
+            runs = []
+            for _ in range(args.repeats):  # alternate the builds within each repeat
+                run = []
+                for name, exe, extra in builds:
+                    e = dict(os.environ, **env, **extra)
+                    p = subprocess.run([str(exe), "bench", "dem", "--json"], capture_output=True,
+                                       text=True, check=True, env=e)
+                    for l in p.stdout.splitlines():
+                        if l.startswith("{"):
+                            r = json.loads(l)
+                            r["build"] = name
+                            r["dem_team"] = extra.get("LBDEM_DEM_TEAM", "adaptive") \
+                                if name != "before" else "one below 4096"
+                            run.append(r)
+                runs.append(run)
+            loads.append(load_average())
+            for run in runs:
+                for r in run:
+                    r["load_average"] = loads
+        (raw / "smalldem.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run)
+                                            + "\n")
+        rows = median_rows(runs, lambda r: (r["build"], r["n"], r["threads"]),
+                           ["particle_steps_per_s"])
+        la = runs[0][0].get("load_average") if runs and runs[0] else None
+        load = f" (1-minute load average {la[0]:.1f} before, {la[1]:.1f} after)" if la else ""
+        text = replace_block(text, "smalldem-bench",
+                             "`LBDEM_BENCH_DEM_SIZES=8,9 LBDEM_BENCH_DEM_FRACTIONS=0.3 "
+                             "LBDEM_BENCH_DEM_STEPS=4000 lbdem bench dem --json`, builds "
+                             f"alternating, median of {args.repeats} runs{load}:\n\n"
+                             + smalldem_table(rows))
     if "lammps" in args.only:
         p = subprocess.run(["bash", str(ROOT / "tools/bench_vs_lammps.sh")], capture_output=True,
                            text=True)

@@ -43,9 +43,13 @@ inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
 }  // namespace
 
 DemSolver::DemSolver(DemConfig cfg) : cfg_(std::move(cfg)) {
-  // LBDEM_DEM_TEAM=all: always the full team (thread-scaling measurements).
-  if (const char* e = std::getenv("LBDEM_DEM_TEAM"); e && std::string(e) == "all")
-    team_.adaptive = false;
+  // LBDEM_DEM_TEAM=all: always the full team (thread-scaling measurements); =one: always one
+  // thread (what the DEM did below 4096 particles before the one-team step: the "before" runs
+  // of docs/performance.md).
+  if (const char* e = std::getenv("LBDEM_DEM_TEAM")) {
+    team_.adaptive = std::string(e) != "all" && std::string(e) != "one";
+    team_.one = std::string(e) == "one";
+  }
   p_.n_walls = static_cast<int>(cfg_.walls.size());
   Real dc = 0;
   if (cfg_.choice.jkr && cfg_.max_radius > 0)
@@ -141,10 +145,11 @@ int DemSolver::pick_team(std::size_t n) {
   // machine makes ten times slower costs a few steps, not a window.
   TeamChoice& c = team_;
   const int all = omp_get_max_threads();
-  if (n < kStepParallelMin || all == 1) return c.size = 1;
+  if (n < kStepParallelMin || all == 1 || c.one) return c.size = 1;
   if (!c.adaptive) return c.size = all;
   if (c.window != 1 && c.window != all) {  // first call, or the thread count changed
-    c = TeamChoice{};
+    c.per_step[0] = c.per_step[1] = -1;
+    c.next_probe = c.probe_every = 0;
     c.window = all, c.left = 0;
   }
   if (c.left == 0) {
@@ -713,7 +718,9 @@ void DemSolver::compute_forces(bool kick) {
   froze_flag_ = 0;
   probe_hit_flag_ = 0;
   // The team of this step (step() picked it; initialize(): the full team from the threshold).
-  const int team = steps_ > 0 ? team_.size : n >= kStepParallelMin ? omp_get_max_threads() : 1;
+  const int team = steps_ > 0                            ? team_.size
+                   : n >= kStepParallelMin && !team_.one ? omp_get_max_threads()
+                                                         : 1;
 #pragma omp parallel num_threads(team) if (team > 1)
   force_team(kick);
   if (froze_flag_) need_rebuild_ = true;

@@ -16,6 +16,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <system_error>
@@ -197,6 +198,13 @@ struct Case {
   long frames;          ///< VTK frames over the full case (inputs/paper)
 };
 
+/// The DEM team policy of this run (DemSolver: LBDEM_DEM_TEAM=all | one, else adaptive).
+std::string team_policy() {
+  const char* e = std::getenv("LBDEM_DEM_TEAM");
+  const std::string v = e ? e : "";
+  return v == "all" || v == "one" ? v : "adaptive";
+}
+
 struct Parts {
   double fluid = 0, neighbors = 0, contacts = 0, coupling = 0, integration = 0, analysis = 0,
          output = 0, total = 0;
@@ -270,11 +278,11 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
         "\"full_case_wall_s\": {:.6g}, \"fluid_share\": {:.4f}, \"neighbors_share\": {:.4f}, "
         "\"contacts_share\": {:.4f}, \"coupling_share\": {:.4f}, \"integration_share\": {:.4f}, "
         "\"analysis_share\": {:.4f}, \"output_share\": {:.4f}, \"other_share\": {:.4f}, "
-        "\"frozen\": {}}}\n",
+        "\"frozen\": {}, \"dem_team\": \"{}\"}}\n",
         c.scene, n, n0, threads, d1.team, s.steps, s.n_sub, dem_steps, pm.solver().dt(), slice,
         wall, setup, us_step, rate, c.full_s, full, share(p.fluid), share(p.neighbors),
         share(p.contacts), share(p.coupling), share(p.integration), share(p.analysis),
-        share(p.output), share(other), pm.solver().stats().frozen);
+        share(p.output), share(other), pm.solver().stats().frozen, team_policy());
   else
     fmt::print(
         "{:>9} {:>6} {:>7} {:>8} {:>9.3g} {:>8.2f} {:>10.4g} {:>12.4g} {:>11} "
@@ -289,12 +297,12 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
 }  // namespace
 
 int run_channel_bench(const BenchOptions& o) {
-  // Slices: 2D 2000 fluid steps (5 ms, ≈ 1e5 DEM steps), 3D 30 fluid steps (≈ 0.2 ms, ≈ 1900 DEM
-  // steps); --quick: 200 and 3. The paper decks write series.csv every 0.00428567 s and 100
+  // Slices: 2D 4000 fluid steps (10 ms, ≈ 1.2e5 DEM steps), 3D 50 fluid steps (0.25 ms, ≈ 3100
+  // DEM steps); --quick: 200 and 3. The paper decks write series.csv every 0.00428567 s and 100
   // frames over the run (inputs/paper/2d_A4.toml, 3d_D1.toml).
   const std::vector<Case> cases = {
-      {"channel2d", channel2d_deck, o.quick ? 200L : 2000L, 9.94274, 0.00428567, 100},
-      {"pipe3d", pipe3d_deck, o.quick ? 3L : 30L, 4.28567, 0.00428567, 100}};
+      {"channel2d", channel2d_deck, o.quick ? 200L : 4000L, 9.94274, 0.00428567, 100},
+      {"pipe3d", pipe3d_deck, o.quick ? 3L : 50L, 4.28567, 0.00428567, 100}};
   if (!o.json)
     fmt::print(
         "{:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>10} {:>12} {:>11} {:>6} {:>6} {:>6} {:>6} "

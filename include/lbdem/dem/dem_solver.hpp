@@ -45,6 +45,9 @@ class ExternalForce {
   /// True when add() (drag()) would write exactly what its last call wrote, for the same
   /// slots: the solver then keeps the arrays of that call instead of calling it again (the
   /// coupling's fields are frozen within a fluid step, and a Stokes K does not depend on v).
+  /// step() asks them once before its drift, for the whole step, so they may depend on the slot
+  /// order and the hook's own state, not on the particles' x or v of the step; a step that
+  /// rebuilds the neighbour list (new slot order) asks them again.
   virtual bool add_unchanged(const ParticleStore& /*p*/) const { return false; }
   virtual bool drag_unchanged(const ParticleStore& /*p*/) const { return false; }
 };
@@ -134,7 +137,8 @@ class DemSolver {
   /// Team size of step(): adaptive (default) runs windows of steps with the full team, now and
   /// then one with a single thread, and keeps the faster (on a loaded machine a spinning team
   /// can be ten times slower than one thread). Any team gives the same bits, so this changes
-  /// only the speed. Off (or LBDEM_DEM_TEAM=all in the environment): always the full team.
+  /// only the speed. Off (or LBDEM_DEM_TEAM=all in the environment): always the full team;
+  /// LBDEM_DEM_TEAM=one: always one thread.
   void set_adaptive_team(bool on) { team_.adaptive = on; }
   long removed() const { return removed_; }
   long rebuilds() const { return rebuilds_; }
@@ -230,6 +234,7 @@ class DemSolver {
   /// Scratch of the adaptive team (not checkpointed: it changes the speed, never the bits).
   struct TeamChoice {
     bool adaptive = true;
+    bool one = false;               ///< always one thread (LBDEM_DEM_TEAM=one)
     int size = 1;                   ///< team of the current step
     int window = 0;                 ///< team of the current window (0: none yet)
     int left = 0;                   ///< steps left in the window
