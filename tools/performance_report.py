@@ -200,13 +200,22 @@ def main():
         # The DEM team: "one" is what the DEM did below 4096 particles before the one-team step
         # (one thread at any thread count), "all" the full team on every step, "adaptive" the
         # default (the faster of the two, measured during the run).
-        teams = ["one", "all", "adaptive"]
         if args.from_raw:
             runs = bench(args.lbdem, "channel", args.repeats, True)
         else:
             loads = [load_average()]
-            runs = bench_env(args.lbdem, "channel", args.repeats,
-                             [{"LBDEM_DEM_TEAM": t} if t != "adaptive" else {} for t in teams])
+            # adaptive at 1 and 2 threads; the pinned teams only at 2 (at 1 they are the same)
+            configs = [({}, ["1", "2"]), ({"LBDEM_DEM_TEAM": "all"}, ["2"]),
+                       ({"LBDEM_DEM_TEAM": "one"}, ["2"])]
+            runs = []
+            for _ in range(args.repeats):
+                run = []
+                for env, threads in configs:
+                    p = subprocess.run([str(args.lbdem), "bench", "channel", "--json",
+                                        "--threads", *threads], capture_output=True, text=True,
+                                       check=True, env=dict(os.environ, **env))
+                    run += [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
+                runs.append(run)
             loads.append(load_average())
             for run in runs:
                 for r in run:
@@ -225,7 +234,7 @@ def main():
                              + channel_table(rows))
     if "smalldem" in args.only:
         env = {"LBDEM_BENCH_DEM_SIZES": "8,9", "LBDEM_BENCH_DEM_FRACTIONS": "0.3",
-               "LBDEM_BENCH_DEM_STEPS": "4000"}
+               "LBDEM_BENCH_DEM_STEPS": "2000"}
         if args.from_raw:
             runs = bench(args.lbdem, "smalldem", args.repeats, True)
         else:
@@ -261,7 +270,7 @@ def main():
         load = f" (1-minute load average {la[0]:.1f} before, {la[1]:.1f} after)" if la else ""
         text = replace_block(text, "smalldem-bench",
                              "`LBDEM_BENCH_DEM_SIZES=8,9 LBDEM_BENCH_DEM_FRACTIONS=0.3 "
-                             "LBDEM_BENCH_DEM_STEPS=4000 lbdem bench dem --json`, builds "
+                             "LBDEM_BENCH_DEM_STEPS=2000 lbdem bench dem --json`, builds "
                              f"alternating, median of {args.repeats} runs{load}:\n\n"
                              + smalldem_table(rows))
     if "lammps" in args.only:

@@ -3,7 +3,9 @@
 //  - channel2d: the 2D channel, H = 0.25 mm, L = 8H, periodic along x, body force
 //    G = 12μU/H² = 560 N/m³ (mean U = 2.9167 mm/s), ≈ 640 particles from a random fill at area
 //    fraction 0.1, φ = 15000 (γ = φ ρ_p U² R* = 8.29e-4 J/m²), E* = 6.5 MPa, one-way Stokes drag in
-//    the developed LBM flow (brought to steady state, then frozen), JKR freeze walls;
+//    the developed flow, frozen (fluid_field = "analytic", the paper's one-way assumption and the
+//    inputs/paper decks'; "steady" would spend ≈ 10 s developing the LBM flow first), JKR freeze
+//    walls;
 //  - pipe3d: the 3D pipe, R = 0.125 mm, L = 16R, periodic, G = 8μU/R² = 1493 N/m³, 25 nodes
 //    across, τ = 0.65, interpolated walls, ≈ 9 400 particles at volume fraction 0.05, two-way
 //    (Beetstra, Peskin-4, 4 filter passes), the same particles (the paper's case D.1).
@@ -77,7 +79,7 @@ mode = "random"
 solid_fraction = 0.1
 [coupling]
 mode = "one_way"
-fluid_field = "steady"
+fluid_field = "analytic"
 drag = "stokes"
 initial_velocity = "fluid"
 [output]
@@ -220,7 +222,7 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   TimedModule* tc = wrap(s.coupling);
   TimedModule* tf = wrap(s.fluid);
   TimedModule* ta = wrap(s.analysis);
-  s.initialize();  // one-way steady: the LBM flow is developed here, then frozen
+  s.initialize();
   const double setup = since(ts);
   auto& pm = dynamic_cast<dem::ParticleModule&>(tp->inner());
   const dem::DemPhaseTimes d0 = pm.solver().phase_times();
@@ -297,12 +299,12 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
 }  // namespace
 
 int run_channel_bench(const BenchOptions& o) {
-  // Slices: 2D 4000 fluid steps (10 ms, ≈ 1.2e5 DEM steps), 3D 50 fluid steps (0.25 ms, ≈ 3100
-  // DEM steps); --quick: 200 and 3. The paper decks write series.csv every 0.00428567 s and 100
+  // Slices: 2D 2000 fluid steps (5 ms, 62 000 DEM steps), 3D 20 fluid steps (0.1 ms, 1240 DEM
+  // steps); --quick: 200 and 3. The paper decks write series.csv every 0.00428567 s and 100
   // frames over the run (inputs/paper/2d_A4.toml, 3d_D1.toml).
   const std::vector<Case> cases = {
-      {"channel2d", channel2d_deck, o.quick ? 200L : 4000L, 9.94274, 0.00428567, 100},
-      {"pipe3d", pipe3d_deck, o.quick ? 3L : 50L, 4.28567, 0.00428567, 100}};
+      {"channel2d", channel2d_deck, o.quick ? 200L : 2000L, 9.94274, 0.00428567, 100},
+      {"pipe3d", pipe3d_deck, o.quick ? 3L : 20L, 4.28567, 0.00428567, 100}};
   if (!o.json)
     fmt::print(
         "{:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>10} {:>12} {:>11} {:>6} {:>6} {:>6} {:>6} "
