@@ -50,6 +50,9 @@ class ExternalForce {
   /// True when add() (drag()) would write exactly what its last call wrote, for the same
   /// slots: the solver then keeps the arrays of that call instead of calling it again (the
   /// coupling's fields are frozen within a fluid step, and a Stokes K does not depend on v).
+  /// step() asks them once before its drift, for the whole step, so they may depend on the slot
+  /// order and the hook's own state, not on the particles' x or v of the step; a step that
+  /// rebuilds the neighbour list (new slot order) asks them again.
   virtual bool add_unchanged(const ParticleStore& /*p*/) const { return false; }
   virtual bool drag_unchanged(const ParticleStore& /*p*/) const { return false; }
 };
@@ -77,6 +80,22 @@ struct DemConfig {
   Real skin = 0;              ///< m, Verlet skin
   Real max_radius = 0;        ///< m, largest radius that will ever be present (cell size)
   V3 gravity;                 ///< m/s², body force per unit mass
+};
+
+/// Particles from which DemSolver::step() runs its one team per step on every thread (below: one
+/// thread). One parallel region per step with two barriers costs a few microseconds; from a few
+/// hundred particles the sweeps are worth it (docs/performance.md, "Time to solution").
+inline constexpr std::size_t kStepParallelMin = 256;
+
+/// Wall time of the solver's phases, accumulated since construction (s; steady_clock at phase
+/// boundaries, never inside a particle loop). Diagnostics only: not part of the state.
+struct DemPhaseTimes {
+  double integrate = 0;  ///< first half kick + drift (the fork of the step's team included)
+  double neighbors = 0;  ///< neighbour rebuilds (sort, list, history carried over)
+  double contacts = 0;   ///< pair sweep + gather + wall sweep + second half kick
+  double hooks = 0;      ///< external-force calls (fluid drag and stresses from the coupling)
+  long steps = 0;
+  int team = 0;  ///< threads of the last step's team (1 below kStepParallelMin)
 };
 
 /// Statistics for series.csv and the checks (all deterministic: serial sums).
@@ -119,6 +138,13 @@ class DemSolver {
   void request_rebuild() { need_rebuild_ = true; }
 
   DemStats stats() const;
+  const DemPhaseTimes& phase_times() const { return times_; }
+  /// Team size of step(): adaptive (default) runs windows of steps with the full team, now and
+  /// then one with a single thread, and keeps the faster (on a loaded machine a spinning team
+  /// can be ten times slower than one thread). Any team gives the same bits, so this changes
+  /// only the speed. Off (or LBDEM_DEM_TEAM=all in the environment): always the full team;
+  /// LBDEM_DEM_TEAM=one: always one thread.
+  void set_adaptive_team(bool on) { team_.adaptive = on; }
   long removed() const { return removed_; }
   long rebuilds() const { return rebuilds_; }
   std::size_t pair_count() const { return nl_.pi.size(); }
@@ -174,6 +200,14 @@ class DemSolver {
   void particle_sweep(bool kick);
   void dispatch_pairs();
   void dispatch_particles(bool kick);
+  /// Both force sweeps, called by every thread of a team (step() or compute_forces).
+  void force_team(bool kick);
+  /// First half kick + drift without drag (orphaned `omp for`, max displacement² reduced).
+  void kick_drift(Real& maxd2);
+  /// Whether compute_forces would call the hook (its arrays are not those of its last call).
+  bool hook_call_needed() const;
+  /// Flag particles outside [lo, hi] along x for removal; 1 if any.
+  int mark_outside_x();
 
   DemConfig cfg_;
   ParticleStore p_;
@@ -201,8 +235,8 @@ class DemSolver {
   /// kick and by the first half kick of the next step. Refilled at every evaluation, so they
   /// need not follow permute() (the rebuild comes between the first kick and the evaluation).
   std::vector<Real> drag_[4];
-  bool drag_on_ = false;  ///< drag_ holds the drag of the last evaluation
-  void first_kick_drag(Real& maxd2);
+  bool drag_on_ = false;              ///< drag_ holds the drag of the last evaluation
+  void first_kick_drag(Real& maxd2);  ///< orphaned `omp for`, like kick_drift
   void ensure_drag_storage(std::size_t n);
   Real time_ = 0;
   long steps_ = 0, removed_ = 0, rebuilds_ = 0;
@@ -213,6 +247,22 @@ class DemSolver {
   contact::ContactOut wall_probe_out_{};
   bool wall_probe_active_ = false;
   int froze_flag_ = 0, probe_hit_flag_ = 0;  ///< set inside the force sweep (atomic writes)
+  DemPhaseTimes times_;  ///< diagnostics only (not checkpointed: no effect on the state)
+  /// Scratch of the adaptive team (not checkpointed: it changes the speed, never the bits).
+  struct TeamChoice {
+    bool adaptive = true;
+    bool one = false;               ///< always one thread (LBDEM_DEM_TEAM=one)
+    int size = 1;                   ///< team of the current step
+    int window = 0;                 ///< team of the current window (0: none yet)
+    int left = 0;                   ///< steps left in the window
+    double acc = 0;                 ///< s, wall time of the window so far
+    double per_step[2] = {-1, -1};  ///< s per step, one thread / full team (-1: not measured)
+    long next_probe = 0, probe_every = 0;
+    bool probe = false;  ///< the current window runs the slower team, to measure it again
+  };
+  TeamChoice team_;
+  int pick_team(std::size_t n);     ///< team for this step (sets team_.size)
+  void record_team(double step_s);  ///< wall time of the step just run
 };
 
 }  // namespace lbdem::dem

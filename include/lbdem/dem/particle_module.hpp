@@ -75,6 +75,9 @@ class ParticleModule : public scene::Module {
   void set_inlet_flow(InletFlow f);
   /// The injector, or null without [particles.inject].
   const Injector* injector() const { return injector_.get(); }
+  double particle_updates_per_step() const override {
+    return solver_ ? static_cast<double>(solver_->particles().size()) : 0.0;
+  }
 
   /// Attach forces the DEM does not know (fluid drag, ...). Its relaxation_time() enters the
   /// automatic step as the drag criterion (τ/5, physics.md §4.7); without a deck dt the step
