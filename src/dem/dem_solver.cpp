@@ -308,11 +308,12 @@ void DemSolver::first_kick_drag(Real& maxd2) {
   Real* __restrict jz = P.jz.data();
   Real* __restrict kdt = P.kdt.data();
   PosR* __restrict pr = posr_.data();
-  // ext_ holds the last evaluation's hook forces (aligned with the slots: a rebuild comes later)
-  const bool have_ext = ext_[0].size() == n;
-  const Real* __restrict ex0 = have_ext ? ext_[0].data() : nullptr;
-  const Real* __restrict ex1 = have_ext ? ext_[1].data() : nullptr;
-  const Real* __restrict ex2 = have_ext ? ext_[2].data() : nullptr;
+  // ext_ holds the last evaluation's hook forces (aligned with the slots: a rebuild comes later);
+  // particles inserted since (appended: slots ≥ n_ext) had no hook force yet
+  const std::size_t n_ext = std::min(ext_[0].size(), n);
+  const Real* __restrict ex0 = ext_[0].data();
+  const Real* __restrict ex1 = ext_[1].data();
+  const Real* __restrict ex2 = ext_[2].data();
 #pragma omp for schedule(static) reduction(max : maxd2)
   for (std::size_t i = 0; i < n; ++i) {
     // Frozen and driven: the kick is multiplied by 0 (c = 0), as in the plain loop.
@@ -340,7 +341,7 @@ void DemSolver::first_kick_drag(Real& maxd2) {
       }
       kdt[i] += kh;
     }
-    if (ex0) {  // the hook's other forces (the coupling's resolved stress): their impulse too
+    if (i < n_ext) {  // the hook's other forces (the coupling's resolved stress): their impulse
       jx[i] += half * ex0[i];
       jy[i] += half * ex1[i];
       if (three_d) jz[i] += half * ex2[i];
