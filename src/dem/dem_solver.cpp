@@ -83,6 +83,7 @@ void DemSolver::step() {
   if (nl_.first.size() != n + 1) need_rebuild_ = true;
   const bool drag = drag_on_;
   if (drag) ensure_drag_storage(n);
+  if (kick_c_.size() < n) kick_c_.resize(n);
   // The hook's last arrays stay valid for this step unless a rebuild reorders the slots (its
   // predicates depend on the slot order and the fluid step, not on x or v): a step that
   // rebuilds asks it again in compute_forces.
@@ -118,6 +119,7 @@ void DemSolver::step() {
   time_ += dt;
   ++steps_;
   times_.integrate += seconds(t0, t1);
+  if (!split) kick_nc_ = drag ? n : 0;  // this step's second kick filled kick_c_
   if (split) {
     if (need_rebuild_ || leave || maxd2 > lim2) {
       rebuild();
@@ -311,6 +313,8 @@ void DemSolver::first_kick_drag(Real& maxd2) {
   // ext_ holds the last evaluation's hook forces (aligned with the slots: a rebuild comes later);
   // particles inserted since (appended: slots ≥ n_ext) had no hook force yet
   const std::size_t n_ext = std::min(ext_[0].size(), n);
+  const std::size_t nc = std::min(kick_nc_, n);
+  const Real* __restrict kc = kick_c_.data();
   const Real* __restrict ex0 = ext_[0].data();
   const Real* __restrict ex1 = ext_[1].data();
   const Real* __restrict ex2 = ext_[2].data();
@@ -320,7 +324,8 @@ void DemSolver::first_kick_drag(Real& maxd2) {
     const bool fixed = fl[i] & (kFrozen | kDriven);
     const Real mk = fixed ? 0.0 : 1.0;
     const Real k = K[i], kh = k * half;
-    const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]), c = drag_kick_factor(k, hm);
+    const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
+    const Real c = fixed ? 0.0 : i < nc ? kc[i] : drag_kick_factor(k, hm);
     const Real v0x = vx[i], v0y = vy[i], v0z = vz[i];
     vx[i] = drag_kick(v0x, fx[i], k, ux[i], c);
     vy[i] = drag_kick(v0y, fy[i], k, uy[i], c);
@@ -387,6 +392,7 @@ void DemSolver::pack_all() {
 }
 
 void DemSolver::rebuild() {
+  kick_nc_ = 0;  // slots are about to change
   const std::size_t n0 = p_.size();
   for (int a = 0; a < cfg_.dimension; ++a) {
     if (!cfg_.periodic[a]) continue;
@@ -675,6 +681,7 @@ void DemSolver::particle_sweep(bool kick) {
         }
       } else {
         const Real hm = half * P.inv_m[i], hI = half * P.inv_I[i], c = drag_kick_factor(k, hm);
+        kick_c_[i] = c;
         const V3 v0{P.vx[i], P.vy[i], P.vz[i]};
         const V3 v1{drag_kick(v0.x, F.x, k, dux[i], c), drag_kick(v0.y, F.y, k, duy[i], c),
                     two_d ? v0.z + c * F.z : drag_kick(v0.z, F.z, k, duz[i], c)};
@@ -720,11 +727,14 @@ void DemSolver::compute_forces(bool kick) {
   froze_flag_ = 0;
   probe_hit_flag_ = 0;
   // The team of this step (step() picked it; initialize(): the full team from the threshold).
+  // The second kick fills kick_c_ for every non-fixed slot (fixed ones never read it).
+  if (kick_c_.size() < n) kick_c_.resize(n);
   const int team = steps_ > 0                            ? team_.size
                    : n >= kStepParallelMin && !team_.one ? omp_get_max_threads()
                                                          : 1;
 #pragma omp parallel num_threads(team) if (team > 1)
   force_team(kick);
+  kick_nc_ = kick && drag_on_ ? n : 0;
   if (froze_flag_) need_rebuild_ = true;
   wall_probe_active_ = probe_hit_flag_ != 0;
   times_.hooks += seconds(t0, t1);

@@ -119,7 +119,7 @@ class DemSolver {
   void initialize();
   void step();
   Real dt() const { return cfg_.dt; }
-  void set_dt(Real dt) { cfg_.dt = dt; }
+  void set_dt(Real dt) { cfg_.dt = dt, kick_nc_ = 0; }
   Real time() const { return time_; }
   long steps() const { return steps_; }
   /// A hook with has_drag() allocates the per-particle drag accumulators (ParticleStore jx, jy, jz,
@@ -235,6 +235,12 @@ class DemSolver {
   /// kick and by the first half kick of the next step. Refilled at every evaluation, so they
   /// need not follow permute() (the rebuild comes between the first kick and the evaluation).
   std::vector<Real> drag_[4];
+  /// The exact kick's factor c = φ(K h/m) h/m per slot from the last second half kick (same K,
+  /// h and m as the next first kick: one expm1 per particle and step instead of two). Scratch:
+  /// the first kick_nc_ slots are valid; 0 after an evaluation without a drag kick, a rebuild or
+  /// set_dt(); slots beyond (inserted since) compute c. Not checkpointed (recomputed, same bits).
+  std::vector<Real> kick_c_;
+  std::size_t kick_nc_ = 0;
   bool drag_on_ = false;              ///< drag_ holds the drag of the last evaluation
   void first_kick_drag(Real& maxd2);  ///< orphaned `omp for`, like kick_drift
   void ensure_drag_storage(std::size_t n);
