@@ -349,6 +349,7 @@ def write_report(sets, refs, stiff, figs, args):
         + ", ".join(f"{k} = {fmtv(v, '.1f')}" for k, v in sorted(refs.items())) + ". The ideal "
         "count φV/V_p is 637 in 2D and 9375 in 3D (physics.md §1.4).\n")
     add("## Findings, one by one\n")
+    add(READING)
     for text in findings(q, refs):
         add(text)
     add("## Figures\n")
@@ -507,10 +508,22 @@ def findings(q, refs):
         fl = dp[n // 2:].std()
         t.append(f"{stem}: Δp/Δp0 first tenth {fmtv(first, '.4f')}, second half {fmtv(last, '.4f')} "
                  f"± {fmtv(fl, '.2g')} (std).\n")
-        ok = bool(last > first) if ok is None else (ok and last > first)
+        ok = bool(last > first) if ok is None else bool(ok and last > first)
     t.append(f"Verdict (rises): {verdict(ok)}.\n")
     out.append("\n".join(t))
     return out
+
+
+READING = """**How far the quick matrix can answer.** The verdicts below are computed from the quick
+decks, which differ from the paper in two ways that matter for these findings. (1) E*/100: the
+elastic sticking velocity grows as E*^(-1/3) (4.6×), so at E*/100 even φ = 15 sticks at most
+shear-induced approaches (V_s ≈ 3·10⁻⁴ m/s against γ̇d ≈ 7·10⁻⁴ m/s near the wall), which
+flattens the φ dependence the paper reports; the stiffness series (`--stiffness`, not yet run)
+measures this. (2) Length: t_2D = 15 is 2.2 flow-through times, and N̄_tot is still rising in
+every case (finding 3), so C.4's clogging cannot be told apart from the others' slow filling;
+in 3D the quick runs end at t_3D = 4, half a flow-through. A verdict here says what these runs
+show, not that the paper is wrong.
+"""
 
 
 ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.md §1.3–1.6)
