@@ -165,7 +165,7 @@ class Run:
     def crossing_table(self):
         """{plane: (sizes, percent, counts)} from crossings.csv."""
         c = self.cross
-        plane = col(c, "plane", "plane_x_over_w", "x_over_w")
+        plane = col(c, "x_over_W", "x_over_w", "plane")
         size = col(c, "size_class", "size", "class")
         cnt = col(c, "count", "C")
         if plane is None or size is None or cnt is None:
@@ -345,7 +345,7 @@ def write_report(sets, refs, stiff, figs, args):
                 f"{fmtv(float(n[-1]) if len(n) else math.nan, '.0f')} | {fmtv(r.frozen_end(), '.0f')} | "
                 f"{fmtv(r.mean_crossing_size())} | {fmtv(r.large_fraction())} |")
     add("")
-    add("Non-adhesive reference counts N_tot,ref (mean over the statistics window): "
+    add("Non-adhesive reference counts N_tot,ref (mean over t_2D ≥ 10, after the filling): "
         + ", ".join(f"{k} = {fmtv(v, '.1f')}" for k, v in sorted(refs.items())) + ". The ideal "
         "count φV/V_p is 637 in 2D and 9375 in 3D (physics.md §1.4).\n")
     add("## Findings, one by one\n")
@@ -378,6 +378,7 @@ def write_report(sets, refs, stiff, figs, args):
 
 
 STAT_START = {2: 6.0, 3: 2.0}  # the quick decks' [analysis] start, in t_2D and t_3D
+REF_START = {2: 10.0, 3: 2.0}  # the reference's steady count: after the filling (Fig. 7)
 
 
 def findings(q, refs):
@@ -614,7 +615,7 @@ def main():
     refs = {}
     for d in (OUT / "quick_ref").glob("*") if (OUT / "quick_ref").exists() else []:
         r = Run(d, d.name + ("1" if not d.name.endswith(("D1", "D2")) else ""))
-        refs[d.name] = r.mean_ntot(STAT_START[r.dim])
+        refs[d.name] = r.mean_ntot(REF_START[r.dim])
     q = sets.get("quick", {})
     base = OUT / "quick"
     figs = []
@@ -647,7 +648,7 @@ def main():
         frefs = {}
         for d in (OUT / "full_quick_ref").glob("*") if (OUT / "full_quick_ref").exists() else []:
             r = Run(d, d.name + "1")
-            frefs[d.name] = r.mean_ntot(STAT_START[r.dim])
+            frefs[d.name] = r.mean_ntot(REF_START[r.dim])
         figs.append(("Full physical time at the quick decks' stiffness: N̄_tot against t_2D",
                      fig_ntot(fq, [("full length", sorted(fq))], frefs, "fig7_ntot_full.png",
                               OUT / "full_quick", "t_2D = U t / H")))
