@@ -4,14 +4,16 @@ the paper's findings, one by one, and the stiffness-against-cost table.
 
     /usr/bin/python3 tools/paper_report.py [--lbdem build/release/lbdem] [--threads 2]
         [--only 2d_A4,3d_D1,...] [--full 2d_A4,2d_C4] [--full-quick 2d_A4,2d_C4]
-        [--stiffness] [--stiffness-t2d 15] [--reuse] [--report-only]
+        [--stiffness] [--stiffness-t2d 15] [--stiffness-moduli 6.5e6,6.5e5,6.5e4,1e9]
+        [--reuse] [--report-only]
 
 - the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
   reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref;
 - --full NAMES: the full decks of inputs/paper/ (paper stiffness, full length);
 - --full-quick NAMES: the quick decks run for the paper's full physical time (what the issue
   asks for where a full case does not fit in a session);
-- --stiffness: 2D A.4 at the paper's λ, λ/10, λ/100 and E* = 1 GPa, same (short) physical time;
+- --stiffness: 2D A.4 at the paper's λ, λ/10, λ/100 and E* = 1 GPa (or --stiffness-moduli),
+  the same physical time t_2D = --stiffness-t2d for each, crossings counted from a third of it;
 - --reuse: keep runs whose run.json says "completed";  --report-only: run nothing.
 
 Runs go to out/paper/<set>/<name>/ (series.csv, aggregates.csv, crossings.csv, profiles.csv,
@@ -127,6 +129,10 @@ class Run:
         self.dim = 3 if stem.startswith("3d") else 2
         self.W = H if self.dim == 2 else TWO_R
         self.U = U[letter(stem)]
+
+    def t_end_dimless(self):
+        t = col(self.series, "time")
+        return float(self.t_dimless(t[-1])) if t is not None and len(t) else math.nan
 
     def t_dimless(self, t):
         return np.asarray(t) * self.U / self.W
@@ -357,7 +363,9 @@ def write_report(sets, refs, stiff, figs, args):
         add(f"**{cap}**\n\n![{cap}]({path})\n")
     if stiff:
         add("## Stiffness against cost (2D A.4)\n")
-        add("Same deck, same physical time, only the modulus changed (`--stiffness`). "
+        add("Quick 2D A.4 deck, same physical time for every modulus, only E* changed "
+            "(`--stiffness`); N̄_tot averaged over the second half of the run, normalised by "
+            "the quick reference's steady count; the crossings counted from a third of the run. "
             "The DEM step follows the automatic criteria, so a softer particle takes fewer, "
             "larger steps.\n")
         add("| E* (Pa) | λ | DEM step (s) | wall s | N̄_tot (window) | mean crossing size x/W = 6 | "
@@ -369,7 +377,7 @@ def write_report(sets, refs, stiff, figs, args):
             dt = dts[0][1]["value"] if dts else math.nan
             E = float(label)
             add(f"| {E:.3g} | {E / (2600 * U['A'] ** 2):.4g} | {fmtv(dt)} | {fmtv(r.wall, '.0f')} | "
-                f"{fmtv(r.mean_ntot(STAT_START[2]) / ref)} | {fmtv(r.mean_crossing_size())} | "
+                f"{fmtv(r.mean_ntot(r.t_end_dimless() / 2) / ref)} | {fmtv(r.mean_crossing_size())} | "
                 f"{fmtv(r.large_fraction())} | {fmtv(r.frozen_end(), '.0f')} |")
         add("")
         add("![stiffness](paper/stiffness.png)\n")
@@ -519,8 +527,8 @@ READING = """**How far the quick matrix can answer.** The verdicts below are com
 decks, which differ from the paper in two ways that matter for these findings. (1) E*/100: the
 elastic sticking velocity grows as E*^(-1/3) (4.6×), so at E*/100 even φ = 15 sticks at most
 shear-induced approaches (V_s ≈ 3·10⁻⁴ m/s against γ̇d ≈ 7·10⁻⁴ m/s near the wall), which
-flattens the φ dependence the paper reports; the stiffness series (`--stiffness`, not yet run)
-measures this. (2) Length: t_2D = 15 is 2.2 flow-through times, and N̄_tot is still rising in
+may flatten the φ dependence the paper reports; the stiffness series at the end measures what
+E* changes at φ = 15 000 over the filling (t_2D = 6). (2) Length: t_2D = 15 is 2.2 flow-through times, and N̄_tot is still rising in
 every case (finding 3), so C.4's clogging cannot be told apart from the others' slow filling;
 in 3D the quick runs end at t_3D = 4, half a flow-through. A verdict here says what these runs
 show, not that the paper is wrong.
@@ -576,6 +584,8 @@ def main():
     ap.add_argument("--full-quick", default="")
     ap.add_argument("--stiffness", action="store_true")
     ap.add_argument("--stiffness-t2d", type=float, default=15.0)
+    ap.add_argument("--stiffness-moduli", default="6.5e6,6.5e5,6.5e4,1e9",
+                    help="E* values of the stiffness series (Pa)")
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--report-only", action="store_true")
     a = ap.parse_args()
@@ -603,9 +613,11 @@ def main():
                      NO_ADHESION + [f"simulation.end_time={full_end}"], a.threads, a.reuse)
         if a.stiffness:
             t_end = a.stiffness_t2d * H / U["A"]
-            for E in ("6.5e6", "6.5e5", "6.5e4", "1e9"):
+            moduli = [m for m in a.stiffness_moduli.split(",") if m]
+            for E in moduli:
                 run_case(a.lbdem, quick_dir / "2d_A4.toml", OUT / "stiffness" / f"E{E}",
-                         [f"particles.effective_modulus={E}", f"simulation.end_time={t_end:.6g}"],
+                         [f"particles.effective_modulus={E}", f"simulation.end_time={t_end:.6g}",
+                          f"analysis.start={a.stiffness_t2d / 3 * H / U['A']:.6g}"],
                          a.threads, a.reuse)
     sets = {}
     for sname in ("quick", "full", "full_quick"):
@@ -665,7 +677,8 @@ def main():
             fig, ax = plt.subplots(figsize=(5, 3.4))
             ref = refs.get("2d_A", math.nan)
             for E, r in stiff:
-                ax.scatter(r.wall, r.mean_ntot(STAT_START[2]) / ref, label=f"E* = {float(E):.3g} Pa")
+                ax.scatter(r.wall, r.mean_ntot(r.t_end_dimless() / 2) / ref,
+                           label=f"E* = {float(E):.3g} Pa")
             ax.set_xscale("log")
             ax.set_xlabel("wall time (s, 2 threads)")
             ax.set_ylabel("N̄_tot over the window")
