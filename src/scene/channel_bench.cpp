@@ -41,6 +41,27 @@ constexpr double kU = 2.9167e-3;       // m/s, the paper's mean velocity (Table 
 constexpr double kMu = 1.0e-3;         // Pa s
 constexpr double kGamma = 8.29446e-4;  // J/m², φ = 15000: γ = φ ρ_p U² R*, R* = 2.5 µm
 
+/// The paper's particles (one place for both scenes): E* = 6.5 MPa, φ = 15 000, the paper's
+/// one-way contact switches and the freeze wall.
+std::string particles_block() {
+  return fmt::format(R"([particles]
+diameter = 1.0e-5
+density = 2600.0
+effective_modulus = 6.5e6
+poisson_ratio = 0.3
+surface_energy = {}
+restitution = 0.5
+[particles.contact]
+tangential = "none"
+rolling = "none"
+twisting = "none"
+[particles.walls]
+adhesion = true
+freeze = true
+)",
+                     kGamma);
+}
+
 std::string channel2d_deck(long steps) {
   const double H = 2.5e-4;
   return fmt::format(R"(
@@ -60,21 +81,7 @@ viscosity = {mu}
 tau = 0.8
 body_force = [{G:.17g}, 0.0]
 initial = "developed"
-[particles]
-diameter = 1.0e-5
-density = 2600.0
-effective_modulus = 6.5e6
-poisson_ratio = 0.3
-surface_energy = {gamma}
-restitution = 0.5
-[particles.contact]
-tangential = "none"
-rolling = "none"
-twisting = "none"
-[particles.walls]
-adhesion = true
-freeze = true
-[particles.init]
+{particles}[particles.init]
 mode = "random"
 solid_fraction = 0.1
 [coupling]
@@ -87,7 +94,7 @@ vtk = false
 )",
                      fmt::arg("steps", steps), fmt::arg("L", 8 * H), fmt::arg("H", H),
                      fmt::arg("mu", kMu), fmt::arg("G", 12 * kMu * kU / (H * H)),
-                     fmt::arg("gamma", kGamma));
+                     fmt::arg("particles", particles_block()));
 }
 
 std::string pipe3d_deck(long steps) {
@@ -110,21 +117,7 @@ tau = 0.65
 body_force = [{G:.17g}, 0.0, 0.0]
 walls = "interpolated"
 initial = "developed"
-[particles]
-diameter = 1.0e-5
-density = 2600.0
-effective_modulus = 6.5e6
-poisson_ratio = 0.3
-surface_energy = {gamma}
-restitution = 0.5
-[particles.contact]
-tangential = "none"
-rolling = "none"
-twisting = "none"
-[particles.walls]
-adhesion = true
-freeze = true
-[particles.init]
+{particles}[particles.init]
 mode = "random"
 solid_fraction = 0.05
 [coupling]
@@ -138,7 +131,7 @@ vtk = false
 )",
                      fmt::arg("steps", steps), fmt::arg("L", 16 * R), fmt::arg("R", R),
                      fmt::arg("mu", kMu), fmt::arg("G", 8 * kMu * kU / (R * R)),
-                     fmt::arg("gamma", kGamma));
+                     fmt::arg("particles", particles_block()));
 }
 
 /// Forwards every call to the module it owns and adds the wall time of pre_step() and step() to
