@@ -98,6 +98,9 @@ int main(int argc, char** argv) {
   bench->add_flag("--json", bopt.json, "one JSON object per line");
   bench->add_flag("--quick", bopt.quick, "small sizes (smoke test)");
   bench->add_option("--threads", bopt.threads, "thread counts to run (default: 1 2)");
+  bench->add_option("--set", bopt.sets,
+                    "KEY=VALUE override of the bench's deck (channel), e.g. "
+                    "particles.time_step.multirate=false");
 
   auto* keys = app.add_subcommand("keys", "print the reference of every deck key (Markdown)");
 

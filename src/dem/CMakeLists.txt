@@ -3,6 +3,7 @@ add_library(lbdem_dem STATIC
   dem_keys.cpp
   dem_module.cpp
   injector.cpp
+  multirate.cpp
   dem_probe.cpp
   dem_solver.cpp
   dem_state.cpp

@@ -90,6 +90,12 @@ void declare_keys(scene::Schema& s) {
       .fallback(false);
 
   s.table("particles.time_step", "DEM time step (physics.md §4.7).", false);
+  s.boolean("particles.time_step.multirate",
+            "multi-rate sub-steps (docs/dem.md): within a fluid step a particle with no "
+            "partner or wall within reach takes one exact drag flight instead of the contact "
+            "sub-steps (same contacts, never a missed one; needs a drag that does not depend on "
+            "the slip velocity, e.g. Stokes, else plain sub-steps)")
+      .fallback(true);
   s.real("particles.time_step.safety", "-",
          "factor on min(0.2 T_Rayleigh, t_Hertz/30, T_JKR/30, τ_drag/5)")
       .fallback(1.0)

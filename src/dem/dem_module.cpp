@@ -207,6 +207,7 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   ts_inputs_ = ti;
   criteria_ = time_step_criteria(ti);
   safety_ = d.real("particles.time_step.safety");
+  multirate_ = d.boolean("particles.time_step.multirate");
   dt_auto_ = automatic_time_step(criteria_, safety_, &dt_source_);
   auto_source_ = dt_source_;
   allow_unsafe_ = d.boolean("particles.time_step.allow_unsafe");
@@ -477,6 +478,7 @@ void ParticleModule::initialize() {
   generate(ps);
   solver_ = std::make_unique<DemSolver>(cfg_);
   if (external_) solver_->set_external_force(external_);
+  solver_->set_multirate(multirate_);
   ParticleStore& st = solver_->particles();
   for (auto& q : ps) {
     if (init_.frozen) q.flags = static_cast<std::uint8_t>(q.flags | kFrozen);
@@ -512,6 +514,14 @@ void ParticleModule::set_dt(double dt_s) {
 void ParticleModule::step() {
   solver_->step();
   if (probe_) probe_->update(*solver_);
+}
+
+void ParticleModule::substeps(long count) {
+  if (probe_) {  // a validation probe watches every step
+    for (long k = 0; k < count; ++k) step();
+    return;
+  }
+  solver_->advance(count);
 }
 
 std::vector<std::string> ParticleModule::write_frame(const std::filesystem::path& dir, long frame) {
@@ -604,6 +614,9 @@ void ParticleModule::report(Report& r) const {
   r.add("DEM automatic step", dt_auto_, "s",
         fmt::format("safety {:g} × min; set by {}", safety_, auto_source_));
   r.add("DEM step", cfg_.dt, "s", dt_source_);
+  r.add("multi-rate sub-steps", multirate_ ? 1.0 : 0.0, "-",
+        multirate_ ? "on: free particles fly each fluid step in one exact step (docs/dem.md)"
+                   : "off");
   r.add("Verlet skin", cfg_.skin, "m");
   r.add("walls", static_cast<double>(cfg_.walls.size()), "-",
         cfg_.freeze_walls ? "freeze" : (cfg_.choice.wall_jkr ? "JKR" : "Hertz"));
@@ -669,6 +682,12 @@ void ParticleModule::results(scene::NamedValues& out) const {
   out.emplace_back("particles_contacts", static_cast<double>(s.contacts));
   out.emplace_back("particles_rebuilds", static_cast<double>(solver_->rebuilds()));
   out.emplace_back("particles_steps", static_cast<double>(solver_->steps()));
+  {  // multi-rate (diagnostics of this process: a restarted run counts from its restart)
+    const MultirateStats& m = solver_->multirate_stats();
+    const double all = m.busy + m.free;
+    out.emplace_back("particles_multirate_windows", static_cast<double>(m.windows));
+    out.emplace_back("particles_multirate_free_share", all > 0 ? m.free / all : 0.0);
+  }
   if (probe_) probe_->results(*solver_, out);
   if (injector_) {
     out.emplace_back("particles_injected", static_cast<double>(injector_->injected()));

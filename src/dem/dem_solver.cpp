@@ -11,6 +11,7 @@
 
 #include "lbdem/analysis/kernels/union_find.hpp"
 #include "lbdem/dem/drag_kick.hpp"
+#include "team.hpp"
 
 namespace lbdem::dem {
 
@@ -96,15 +97,14 @@ void DemSolver::step() {
   probe_hit_flag_ = 0;
   Clock::time_point t1 = t0;
   const int team = pick_team(n);
-#pragma omp parallel num_threads(team) if (team > 1)
-  {
+  detail::run_team(team, [&] {
     if (drag)
-      first_kick_drag(maxd2);  // ends with the barrier of its reduction
+      first_kick_drag(maxd2, nullptr, n);  // ends with the barrier of its reduction
     else
-      kick_drift(maxd2);
+      kick_drift(maxd2, nullptr, n);
     if (remove_x) {
 #pragma omp single
-      leave = mark_outside_x();
+      leave = mark_outside_x(nullptr, n);
     }
     // Every thread takes the same decision from the same shared values.
     const bool s = hook_call || need_rebuild_ || leave || maxd2 > lim2;
@@ -114,8 +114,8 @@ void DemSolver::step() {
       times_.team = omp_get_num_threads();
       t1 = Clock::now();
     }
-    if (!s) force_team(true);
-  }
+    if (!s) force_team(true, nullptr, n);
+  });
   time_ += dt;
   ++steps_;
   times_.integrate += seconds(t0, t1);
@@ -204,22 +204,22 @@ bool DemSolver::hook_call_needed() const {
   return external_->has_drag() && !(drag_[0].size() == n && external_->drag_unchanged(p_));
 }
 
-int DemSolver::mark_outside_x() {
+int DemSolver::mark_outside_x(const std::int32_t* act, std::size_t na) {
   int leave = 0;
   ParticleStore& P = p_;
   const Real xlo = cfg_.lo[0], xhi = cfg_.hi[0];
-  for (std::size_t i = 0; i < P.size(); ++i)
-    if (P.x[i] > xhi || P.x[i] < xlo) {
+  for (std::size_t q = 0; q < na; ++q)
+    if (const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
+        P.x[i] > xhi || P.x[i] < xlo) {
       P.flags[i] = static_cast<std::uint8_t>(P.flags[i] | kRemove);
       leave = 1;
     }
   return leave;
 }
 
-void DemSolver::kick_drift(Real& maxd2) {
+void DemSolver::kick_drift(Real& maxd2, const std::int32_t* act, std::size_t na) {
   // Called by every thread of the step's team (orphaned `omp for`).
   const Real dt = cfg_.dt, half = 0.5 * dt;
-  const std::size_t n = p_.size();
   ParticleStore& P = p_;
   // Raw restrict pointers: lets the compiler keep them in registers and vectorise (perf showed
   // the vector data pointers reloaded every iteration).
@@ -250,7 +250,8 @@ void DemSolver::kick_drift(Real& maxd2) {
   // keep their velocity: the kick is multiplied by 0 for both (branch-free). In 2D, F_z and
   // T_x, T_y are zero (particle_sweep), so v_z = ω_x = ω_y = 0 stay exact.
 #pragma omp for schedule(static) reduction(max : maxd2)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t q = 0; q < na; ++q) {
+    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
     const Real mk = (fl[i] & (kFrozen | kDriven)) ? 0.0 : 1.0;
     const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
     vx[i] += hm * fx[i];
@@ -268,7 +269,7 @@ void DemSolver::kick_drift(Real& maxd2) {
   }
 }
 
-void DemSolver::first_kick_drag(Real& maxd2) {
+void DemSolver::first_kick_drag(Real& maxd2, const std::int32_t* act, std::size_t na) {
   // First half kick with the drag of the last evaluation (K, u in drag_), integrated exactly
   // (drag_kick.hpp), then the same drift as the plain loop. Moving particles accumulate the exact
   // ODE impulse m (v' − v) − F h; frozen and driven ones are not kicked but still exchange
@@ -319,7 +320,8 @@ void DemSolver::first_kick_drag(Real& maxd2) {
   const Real* __restrict ex1 = ext_[1].data();
   const Real* __restrict ex2 = ext_[2].data();
 #pragma omp for schedule(static) reduction(max : maxd2)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t q = 0; q < na; ++q) {
+    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
     // Frozen and driven: the kick is multiplied by 0 (c = 0), as in the plain loop.
     const bool fixed = fl[i] & (kFrozen | kDriven);
     const Real mk = fixed ? 0.0 : 1.0;
@@ -493,11 +495,10 @@ void DemSolver::rebuild() {
 }
 
 template <class S, bool kMono>
-void DemSolver::pair_sweep() {
+void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
   // Over first particles i (their pairs are contiguous): the force on i is summed here in pair
   // order and stored in fx..tz; pf_[k] keeps only what the second particle j needs (F on i,
   // and n × F_t or T_j), gathered in particle_sweep. Same summation order as a separate gather.
-  const std::size_t n = p_.size();
   const Real dt = cfg_.dt;
   ParticleStore& P = p_;
   const contact::ContactMaterial mat = cfg_.pair;
@@ -517,7 +518,8 @@ void DemSolver::pair_sweep() {
   const Real* __restrict WZ = P.wz.data();
   // Orphaned, in the team of step() or compute_forces; its barrier orders it before the gather.
 #pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t q = 0; q < na; ++q) {
+    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
     if (first[i] == first[i + 1]) continue;  // no pairs: particle_sweep starts from zero
     V3 Fo{}, To{};
     const PosR pi_ = PR[i];
@@ -574,8 +576,7 @@ void DemSolver::pair_sweep() {
 }
 
 template <class SW, bool kWalls>
-void DemSolver::particle_sweep(bool kick) {
-  const std::size_t n = p_.size();
+void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t na) {
   const Real dt = cfg_.dt, half = 0.5 * dt;
   ParticleStore& P = p_;
   const bool ext = external_ != nullptr, two_d = cfg_.dimension == 2;
@@ -599,7 +600,8 @@ void DemSolver::particle_sweep(bool kick) {
   const Real* __restrict duz = drag_[3].data();
   // Orphaned, in the team of step() or compute_forces; nowait: the team ends right after.
 #pragma omp for schedule(static) nowait
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t q = 0; q < na; ++q) {
+    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
     // Fixed-order gather (physics.md §4.9): the pairs where i is first were summed by
     // pair_sweep (in fx..tz); subtract those where it is second, in CSR order.
     V3 F{}, T{};
@@ -732,8 +734,7 @@ void DemSolver::compute_forces(bool kick) {
   const int team = steps_ > 0                            ? team_.size
                    : n >= kStepParallelMin && !team_.one ? omp_get_max_threads()
                                                          : 1;
-#pragma omp parallel num_threads(team) if (team > 1)
-  force_team(kick);
+  detail::run_team(team, [&] { force_team(kick, nullptr, n); });
   kick_nc_ = kick && drag_on_ ? n : 0;
   if (froze_flag_) need_rebuild_ = true;
   wall_probe_active_ = probe_hit_flag_ != 0;
@@ -741,24 +742,28 @@ void DemSolver::compute_forces(bool kick) {
   times_.contacts += seconds(t1, Clock::now());
 }
 
-void DemSolver::force_team(bool kick) {
+void DemSolver::force_team(bool kick, const std::int32_t* act, std::size_t na) {
   // Both sweeps in the calling team: the implicit barrier of the pair sweep's `omp for` orders
   // it before the gather.
   const ContactChoice& c = cfg_.choice;
   if (mono_)
-    dispatch([&]<bool A, bool B, bool C>(
-                 BoolPack<A, B, C>) { pair_sweep<contact::Slots<A, B, C, false, false>, true>(); },
-             BoolPack<>{}, c.jkr, c.damping, c.tangential);
+    dispatch(
+        [&]<bool A, bool B, bool C>(BoolPack<A, B, C>) {
+          pair_sweep<contact::Slots<A, B, C, false, false>, true>(act, na);
+        },
+        BoolPack<>{}, c.jkr, c.damping, c.tangential);
   else
-    dispatch([&]<bool A, bool B, bool C, bool D, bool E>(
-                 BoolPack<A, B, C, D, E>) { pair_sweep<contact::Slots<A, B, C, D, E>, false>(); },
-             BoolPack<>{}, c.jkr, c.damping, c.tangential, c.rolling, c.twisting);
+    dispatch(
+        [&]<bool A, bool B, bool C, bool D, bool E>(BoolPack<A, B, C, D, E>) {
+          pair_sweep<contact::Slots<A, B, C, D, E>, false>(act, na);
+        },
+        BoolPack<>{}, c.jkr, c.damping, c.tangential, c.rolling, c.twisting);
   if (cfg_.walls.empty()) {
-    particle_sweep<contact::Slots<false, false, false, false, false>, false>(kick);
+    particle_sweep<contact::Slots<false, false, false, false, false>, false>(kick, act, na);
   } else {
     dispatch(
         [&]<bool A, bool B, bool C, bool D, bool E>(BoolPack<A, B, C, D, E>) {
-          particle_sweep<contact::Slots<A, B, C, D, E>, true>(kick);
+          particle_sweep<contact::Slots<A, B, C, D, E>, true>(kick, act, na);
         },
         BoolPack<>{}, c.wall_jkr, c.damping, c.tangential, c.rolling && c.wall_jkr, c.twisting);
   }

@@ -158,6 +158,11 @@ class TimedModule final : public Module {
     m_->step();
     seconds += since(t0);
   }
+  void substeps(long count) override {
+    const auto t0 = Clock::now();
+    m_->substeps(count);
+    seconds += since(t0);
+  }
   double cell_updates_per_step() const override { return m_->cell_updates_per_step(); }
   double particle_updates_per_step() const override { return m_->particle_updates_per_step(); }
   std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) override {
@@ -208,7 +213,7 @@ struct Parts {
 void run_case(const Case& c, int threads, const BenchOptions& o) {
   omp_set_num_threads(threads);
   const Deck deck =
-      Deck::from_string(c.deck(c.steps), full_schema(), {}, "bench_channel_" + c.scene);
+      Deck::from_string(c.deck(c.steps), full_schema(), o.sets, "bench_channel_" + c.scene);
   const auto ts = Clock::now();
   Scene s = build_scene(deck);
   TimedModule* tp = wrap(s.particles);
@@ -219,14 +224,20 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   const double setup = since(ts);
   auto& pm = dynamic_cast<dem::ParticleModule&>(tp->inner());
   const dem::DemPhaseTimes d0 = pm.solver().phase_times();
+  const dem::MultirateStats mr0 = pm.solver().multirate_stats();
   const long n0 = static_cast<long>(pm.solver().particles().size());
   const double t_sim0 = pm.solver().time();
   const auto t0 = Clock::now();
   for (long k = 0; k < s.steps; ++k) s.step();
   const double wall = since(t0);
   const dem::DemPhaseTimes d1 = pm.solver().phase_times();
+  const dem::MultirateStats mr1 = pm.solver().multirate_stats();
   const double slice = pm.solver().time() - t_sim0;
   const long dem_steps = d1.steps - d0.steps;
+  // Share of the particle-steps that free flights replaced (multi-rate; of all the slice's
+  // particle-steps: the first sub-step of each fluid step and declined windows count as busy).
+  const double all_ps = double(dem_steps) * 0.5 * double(n0 + pm.solver().particles().size());
+  const double free_share = all_ps > 0 ? (mr1.free - mr0.free) / all_ps : 0.0;
 
   // Output of the full case at the paper decks' cadence, from one series row and one frame
   // written here (to a scratch folder): cost per simulated second, scaled to the slice.
@@ -251,7 +262,7 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   p.analysis = ta ? ta->seconds : 0;
   p.neighbors = d1.neighbors - d0.neighbors;
   p.contacts = d1.contacts - d0.contacts;
-  p.integration = d1.integrate - d0.integrate;
+  p.integration = d1.integrate - d0.integrate + (d1.multirate - d0.multirate);
   p.coupling = (tc ? tc->seconds : 0) + (d1.hooks - d0.hooks);
   p.output = out_per_sim_s * slice;
   p.total = wall + p.output;
@@ -273,19 +284,22 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
         "\"full_case_wall_s\": {:.6g}, \"fluid_share\": {:.4f}, \"neighbors_share\": {:.4f}, "
         "\"contacts_share\": {:.4f}, \"coupling_share\": {:.4f}, \"integration_share\": {:.4f}, "
         "\"analysis_share\": {:.4f}, \"output_share\": {:.4f}, \"other_share\": {:.4f}, "
-        "\"frozen\": {}, \"dem_team\": \"{}\"}}\n",
+        "\"frozen\": {}, \"dem_team\": \"{}\", \"multirate_free_fraction\": {:.4f}, "
+        "\"multirate_windows\": {}, \"multirate_early\": {}}}\n",
         c.scene, n, n0, threads, d1.team, s.steps, s.n_sub, dem_steps, pm.solver().dt(), slice,
         wall, setup, us_step, rate, c.full_s, full, share(p.fluid), share(p.neighbors),
         share(p.contacts), share(p.coupling), share(p.integration), share(p.analysis),
-        share(p.output), share(other), pm.solver().stats().frozen, team_policy());
+        share(p.output), share(other), pm.solver().stats().frozen, team_policy(), free_share,
+        mr1.windows - mr0.windows, mr1.early - mr0.early);
   else
     fmt::print(
         "{:>9} {:>6} {:>7} {:>8} {:>9.3g} {:>8.2f} {:>10.4g} {:>12.4g} {:>11} "
-        "{:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}%\n",
+        "{:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% "
+        "{:>5.0f}%\n",
         c.scene, n, threads, dem_steps, slice, wall, us_step, rate,
         fmt::format("{:.1f} min", full / 60), 100 * share(p.fluid), 100 * share(p.neighbors),
         100 * share(p.contacts), 100 * share(p.coupling), 100 * share(p.integration),
-        100 * share(p.analysis), 100 * share(p.output), 100 * share(other));
+        100 * share(p.analysis), 100 * share(p.output), 100 * share(other), 100 * free_share);
   std::fflush(stdout);
 }
 
@@ -301,9 +315,9 @@ int run_channel_bench(const BenchOptions& o) {
   if (!o.json)
     fmt::print(
         "{:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>10} {:>12} {:>11} {:>6} {:>6} {:>6} {:>6} "
-        "{:>6} {:>6} {:>6} {:>6}\n",
+        "{:>6} {:>6} {:>6} {:>6} {:>6}\n",
         "scene", "n", "threads", "dem_st", "slice_s", "wall_s", "us/dem_st", "sim_s/wall_s",
-        "full_case", "fluid", "neigh", "cont", "coupl", "integ", "anal", "output", "other");
+        "full_case", "fluid", "neigh", "cont", "coupl", "integ", "anal", "output", "other", "free");
   for (const Case& c : cases)
     for (int th : o.threads) run_case(c, th, o);
   return 0;

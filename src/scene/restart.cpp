@@ -15,9 +15,11 @@ namespace lbdem::scene {
 
 namespace {
 
-/// Keys a restart may change: the run's length and what is written.
+/// Keys a restart may change: the run's length, what is written, and the multi-rate switch
+/// (the speed of the particle sub-steps, not their physics: docs/dem.md).
 bool restart_may_change(const std::string& key) {
-  return key == "simulation.end_time" || key == "simulation.steps" || key.rfind("output.", 0) == 0;
+  return key == "simulation.end_time" || key == "simulation.steps" ||
+         key.rfind("output.", 0) == 0 || key == "particles.time_step.multirate";
 }
 
 std::string value_text(const Deck& d, const KeySpec& k) {
@@ -128,8 +130,8 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
   if (diff.size() > 12) list += fmt::format("\n  ... and {} more", diff.size() - 12);
   throw io::StateError(where + " was written by another deck (" +
                        (s.has("meta/deck_source") ? s.string("meta/deck_source") : "?") +
-                       "): a restart may change only simulation.end_time, simulation.steps and "
-                       "the [output] table; these differ:" +
+                       "): a restart may change only simulation.end_time, simulation.steps, "
+                       "particles.time_step.multirate and the [output] table; these differ:" +
                        list);
 }
 

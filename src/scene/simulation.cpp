@@ -208,8 +208,7 @@ void Scene::initialize() {
 
 void Scene::step() {
   for (Module* m : all()) m->pre_step();
-  if (particles)
-    for (long k = 0; k < n_sub; ++k) particles->step();
+  if (particles) particles->substeps(n_sub);
   if (coupling) coupling->step();
   if (fluid) fluid->step();
   if (analysis) analysis->step();

@@ -94,8 +94,19 @@ struct DemPhaseTimes {
   double neighbors = 0;  ///< neighbour rebuilds (sort, list, history carried over)
   double contacts = 0;   ///< pair sweep + gather + wall sweep + second half kick
   double hooks = 0;      ///< external-force calls (fluid drag and stresses from the coupling)
+  double multirate = 0;  ///< advance(): classifying the free particles and their free flights
   long steps = 0;
   int team = 0;  ///< threads of the last step's team (1 below kStepParallelMin)
+};
+
+/// What advance() did (diagnostics, not part of the state): particle-steps taken at the contact
+/// step and skipped by free flights, windows, and windows that ended before their last sub-step.
+struct MultirateStats {
+  long windows = 0;   ///< multi-rate windows run
+  long early = 0;     ///< ended early (a busy particle left its allowance, a rebuild, ...)
+  long declined = 0;  ///< classified, but too few free particles: plain steps instead
+  double busy = 0;    ///< particle-steps at the contact step inside windows
+  double free = 0;    ///< particle-steps replaced by free flights
 };
 
 /// Statistics for series.csv and the checks (all deterministic: serial sums).
@@ -118,6 +129,18 @@ class DemSolver {
   /// Build neighbours and the initial forces (call after adding particles, before step()).
   void initialize();
   void step();
+  /// Advance m steps of dt (the sub-steps of one loop step). With multi-rate on (docs/dem.md,
+  /// "Multi-rate sub-steps") the first is a plain step(); for the others a particle with no partner
+  /// or wall within its reach over the remaining sub-steps (bounded by its exact drag flight) is
+  /// "free": it takes one exact flight under its constant drag and forces instead of the
+  /// sub-steps, while the busy ones take the contact step. A busy particle that leaves its
+  /// allowance, a needed rebuild or an outlet crossing ends the window early at that sub-step;
+  /// the free particles then catch up to the same time, so no contact is ever missed. Same
+  /// bits for any thread count; off (or drag that depends on v): m plain steps.
+  void advance(long m);
+  void set_multirate(bool on) { multirate_ = on; }
+  bool multirate() const { return multirate_; }
+  const MultirateStats& multirate_stats() const { return mr_; }
   Real dt() const { return cfg_.dt; }
   void set_dt(Real dt) { cfg_.dt = dt, kick_nc_ = 0; }
   Real time() const { return time_; }
@@ -194,20 +217,38 @@ class DemSolver {
 
   void rebuild();
   void compute_forces(bool kick);
+  // The sweeps and kicks run over the slots act[0..na) (act == nullptr: all slots 0..na), the
+  // particles integrated at the contact step (advance(): the busy ones).
   template <class S, bool kMono>
-  void pair_sweep();
+  void pair_sweep(const std::int32_t* act, std::size_t na);
   template <class SW, bool kWalls>
-  void particle_sweep(bool kick);
+  void particle_sweep(bool kick, const std::int32_t* act, std::size_t na);
   void dispatch_pairs();
   void dispatch_particles(bool kick);
   /// Both force sweeps, called by every thread of a team (step() or compute_forces).
-  void force_team(bool kick);
+  void force_team(bool kick, const std::int32_t* act, std::size_t na);
   /// First half kick + drift without drag (orphaned `omp for`, max displacement² reduced).
-  void kick_drift(Real& maxd2);
+  void kick_drift(Real& maxd2, const std::int32_t* act, std::size_t na);
   /// Whether compute_forces would call the hook (its arrays are not those of its last call).
   bool hook_call_needed() const;
-  /// Flag particles outside [lo, hi] along x for removal; 1 if any.
-  int mark_outside_x();
+  /// Flag particles (of act[0..na), or all) outside [lo, hi] along x for removal; 1 if any.
+  int mark_outside_x(const std::int32_t* act, std::size_t na);
+  // --- multi-rate (multirate.cpp)
+  bool multirate_ = false;
+  MultirateStats mr_;
+  /// One window of at most L sub-steps; returns the sub-steps done (≥ 1).
+  long multirate_window(long L);
+  /// Free and busy lists for a window of duration T; false when it is not worth it.
+  bool classify_window(Real T);
+  /// Free particles from the window start to Ts: x(Ts) exact, v at Ts (whole) or at Ts − Δt/2
+  /// (the next force evaluation's second half kick brings it to Ts), accumulators over the same
+  /// time; max displacement² since the last build.
+  void sync_free(Real Ts, bool whole, Real& maxd2);
+  std::vector<std::int32_t> busy_, free_;   ///< slots, ascending
+  std::vector<std::uint8_t> mr_cand_;       ///< per slot: free candidate, then free
+  std::vector<Real> mr_d_, mr_reach_;       ///< per slot: free flight bound, reach for partners
+  std::vector<Real> mr_allow2_;             ///< per busy index: allowance² of its displacement
+  std::vector<std::array<Real, 3>> mr_x0_;  ///< per busy index: position at the window start
 
   DemConfig cfg_;
   ParticleStore p_;
@@ -241,8 +282,8 @@ class DemSolver {
   /// set_dt(); slots beyond (inserted since) compute c. Not checkpointed (recomputed, same bits).
   std::vector<Real> kick_c_;
   std::size_t kick_nc_ = 0;
-  bool drag_on_ = false;              ///< drag_ holds the drag of the last evaluation
-  void first_kick_drag(Real& maxd2);  ///< orphaned `omp for`, like kick_drift
+  bool drag_on_ = false;  ///< drag_ holds the drag of the last evaluation
+  void first_kick_drag(Real& maxd2, const std::int32_t* act, std::size_t na);  ///< like kick_drift
   void ensure_drag_storage(std::size_t n);
   Real time_ = 0;
   long steps_ = 0, removed_ = 0, rebuilds_ = 0;

@@ -28,6 +28,32 @@ inline Real drag_kick_factor(Real K, Real hm) {
   return drag_phi(K * hm) * hm;
 }
 
+/// ψ(a) = (a − 1 + e^{−a})/a², ψ(0) = 1/2: the position factor of the exact free flight. Series
+/// below a = 1/2 (the closed form cancels there: a − 1 + e^{−a} ≈ a²/2), closed form above; both
+/// to a few ulp.
+inline Real drag_psi(Real a) {
+  if (a > 0.5) return (a + std::expm1(-a)) / (a * a);
+  // Σ_k c_k (−a)^k with c_k = 1/(k+2)!, k = 0…15 (Horner from k = 15; the first omitted term is
+  // below 2^-53 relative for a ≤ 1/2)
+  Real c = 1;
+  for (int k = 2; k <= 17; ++k) c /= k;  // c_15 = 1/17!
+  Real s = c;
+  for (int k = 14; k >= 0; --k) {
+    c *= Real(k + 3);  // c_k = c_{k+1}·(k + 3)
+    s = c - a * s;
+  }
+  return s;
+}
+
+/// Free flight over T (docs/dem.md, "Multi-rate sub-steps"): with F, K, u held constant the exact
+/// solution of m dv/dt = F + K (u − v) moves by
+///   x(T) − x(0) = v T + e·(F + K (u − v)),   e = ψ(K T/m) T²/m,
+/// and its velocity is drag_kick(v, F, K, u, drag_kick_factor(K, T/m)). K = 0 gives the exact
+/// constant-force flight v T + F T²/(2m).
+inline Real drag_drift_factor(Real K, Real T, Real inv_m) {
+  return drag_psi(K * T * inv_m) * T * T * inv_m;
+}
+
 /// Drag impulse received during that half kick (N s): what the exact ODE gives, m(v' − v) − F h,
 /// taken from the velocities actually stored so that the particle's momentum history and the
 /// impulse handed to the fluid agree to rounding.

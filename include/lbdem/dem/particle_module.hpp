@@ -58,6 +58,8 @@ class ParticleModule : public scene::Module {
   double dt() const override { return solver_ ? solver_->dt() : cfg_.dt; }
   void set_dt(double dt_s) override;
   void step() override;
+  /// The sub-steps of one loop step: DemSolver::advance() (multi-rate when the deck allows).
+  void substeps(long count) override;
   std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) override;
   void series(scene::NamedValues& out) const override;
   void report(Report& r) const override;
@@ -106,7 +108,7 @@ class ParticleModule : public scene::Module {
   InitSpec init_;
   Real diameter_ = 0, polydispersity_ = 0, density_ = 0, youngs_ = 0, poisson_ = 0;
   Real restitution_ = 1, impact_speed_ = 0, safety_ = 1, dt_auto_ = 0;
-  bool allow_unsafe_ = false, dt_given_ = false, all_frozen_ = false;
+  bool allow_unsafe_ = false, dt_given_ = false, all_frozen_ = false, multirate_ = true;
   std::string dt_source_, auto_source_, vcase_ = "none";
   std::vector<TimeStepCriterion> criteria_;
   TimeStepInputs ts_inputs_;

@@ -45,6 +45,11 @@ class Module {
   virtual void set_dt(double dt_s) = 0;
   /// Advance by one step.
   virtual void step() = 0;
+  /// Advance by `count` steps (the particles' sub-steps of one loop step): step() `count` times
+  /// unless the module has a faster way to the same answer (the particles' multi-rate windows).
+  virtual void substeps(long count) {
+    for (long k = 0; k < count; ++k) step();
+  }
   /// Lattice-node updates per step (for MLUPS); 0 when not a lattice module.
   virtual double cell_updates_per_step() const { return 0; }
   /// Particles advanced per step (for particle-steps/s); 0 when the module moves no particles.

@@ -150,6 +150,65 @@ TEST(DragKick, HalfKickIsTheExponentialSolution) {
   }
 }
 
+TEST(DragKick, PsiAgainstSeriesAndClosedForm) {
+  // ψ(a) = (a − 1 + e^{−a})/a² = Σ_k (−a)^k/(k+2)!: series in long double for small a, the
+  // closed form in long double above (the switch of drag_psi is at a = 1/2: both sides checked).
+  EXPECT_EQ(drag_psi(0.0), 0.5);
+  for (Real a :
+       {1e-300, 1e-16, 1e-9, 1e-4, 1e-2, 0.1, 0.3, 0.4999, 0.5, 0.5001, 1.0, 3.0, 30.0, 1e3, 1e8}) {
+    long double ref;
+    if (a < 1) {
+      long double term = 0.5L;
+      ref = 0;
+      for (int k = 0; k < 60; ++k) {
+        ref += term;
+        term *= -static_cast<long double>(a) / (k + 3);
+      }
+    } else {
+      const long double A = a;
+      ref = (A - 1 + std::exp(-A)) / (A * A);
+    }
+    EXPECT_LE(std::fabs(drag_psi(a) - static_cast<Real>(ref)), 4 * kEps * static_cast<Real>(ref))
+        << "a=" << a;
+  }
+}
+
+TEST(DragKick, FreeFlightIsTheExactSolution) {
+  // x(T) = x + v∞ T + (v − v∞)(1 − e^{−a})/a·(m/K) against the flight of drag_kick.hpp, over
+  // a = K T/m from 1e-9 to 1e3, and K = 0 (constant force: v T + F T²/2m).
+  for (int s = 0; s < 2000; ++s) {
+    const Real m = 1e-12 * (1 + 9 * counter_uniform(4, 1, s));
+    const Real T = 1e-6 * (1 + counter_uniform(4, 2, s));
+    const Real a = s % 10 == 0 ? 0.0 : std::pow(10.0, -9 + 12 * counter_uniform(4, 3, s));
+    const Real K = a * m / T;
+    const Real v = 0.01 * (counter_uniform(4, 4, s) - 0.5),
+               u = 0.01 * (counter_uniform(4, 5, s) - 0.5);
+    const Real F = 1e-9 * (counter_uniform(4, 6, s) - 0.5);
+    const Real e = drag_drift_factor(K, T, 1 / m);
+    const Real dx = v * T + e * (K != 0 ? F + K * (u - v) : F);
+    // Reference in long double: for a ≥ 1 the relaxation form (well conditioned there), for
+    // a < 1 the Taylor series of the flight in T (the v∞ form cancels as F/K grows).
+    long double ref;
+    const long double A = a, LT = T, Lm = m;
+    if (a >= 1) {
+      const long double vinf = static_cast<long double>(u) + static_cast<long double>(F) / K;
+      ref = vinf * LT + (v - vinf) * (-std::expm1(-A)) * Lm / K;
+    } else {
+      // x(T) − x = v T + (F + K(u − v))/m · T² Σ_k (−a)^k/(k+2)!
+      long double term = 0.5L, sum = 0;
+      for (int k = 0; k < 60; ++k) {
+        sum += term;
+        term *= -A / (k + 3);
+      }
+      const long double acc =
+          (static_cast<long double>(F) + static_cast<long double>(K) * (u - v)) / Lm;
+      ref = static_cast<long double>(v) * LT + acc * LT * LT * sum;
+    }
+    const Real scale = (std::fabs(v) + std::fabs(u) + std::fabs(F) * T / m) * T;
+    EXPECT_LE(std::fabs(dx - static_cast<Real>(ref)), 32 * kEps * scale) << "a=" << a;
+  }
+}
+
 TEST(DragKick, ZeroDragIsThePlainKickBitwise) {
   for (int s = 0; s < 200; ++s) {
     const Real hm = 1e3 * counter_uniform(4, 1, s), v = counter_uniform(4, 2, s) - 0.5;

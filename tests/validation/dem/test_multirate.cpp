@@ -1,0 +1,238 @@
+// Accuracy guards of the multi-rate sub-steps (issue 8, docs/dem.md, "Multi-rate sub-steps"): the
+// fast path gives the answers of the plain single-rate step.
+//  1. Two particles in the developed channel flow, at heights 0.6 d apart, the faster one
+//     catching up (shear-induced approach), touching and sticking (φ = 15000, E* = 6.5 MPa, the
+//     paper's particles): contact time and trajectories of the multi-rate run within 1e-4 of the
+//     single-rate run at the same contact step; the single-rate run at a 10× smaller step is
+//     printed beside both as the measure of the integration error itself.
+//  2. The 2D bench scene (≈ 640 particles, random fill, freeze walls): the multi-rate run stays
+//     on the single-rate trajectories over a slice in which contacts form and particles freeze
+//     (positions within 1e-6 d), it really took free flights, and it is bitwise the same on 1
+//     and 2 threads.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "../validation_line.hpp"
+#include "lbdem/dem/particle_module.hpp"
+#include "lbdem/scene/deck.hpp"
+#include "lbdem/scene/simulation.hpp"
+
+using namespace lbdem;
+using lbdem::test::print_validation;
+
+namespace {
+
+constexpr double kH = 2.5e-4, kD = 1e-5, kU = 2.9167e-3, kMu = 1e-3;
+constexpr double kGamma = 8.29446e-4;  // φ = 15000 (γ = φ ρ_p U² R*, R* = r/2)
+
+/// The 2D channel (periodic along x) in the paper's one-way setting; `particles` is the init.
+std::string channel_deck(double length, const std::string& init, const std::string& extra = {}) {
+  return fmt::format(R"(
+[simulation]
+dimension = 2
+steps = 1
+seed = 3
+[geometry]
+shape = "channel"
+length = {L:.17g}
+height = {H:.17g}
+periodic = ["x"]
+cells_across = 50
+[fluid]
+density = 1000.0
+viscosity = {mu}
+tau = 0.8
+body_force = [{G:.17g}, 0.0]
+initial = "developed"
+[particles]
+diameter = {d}
+density = 2600.0
+effective_modulus = 6.5e6
+poisson_ratio = 0.3
+surface_energy = {gamma}
+restitution = 0.5
+[particles.contact]
+tangential = "none"
+rolling = "none"
+twisting = "none"
+[particles.walls]
+adhesion = true
+freeze = true
+{init}
+{extra}
+[coupling]
+mode = "one_way"
+fluid_field = "analytic"
+drag = "stokes"
+initial_velocity = "fluid"
+[output]
+vtk = false
+)",
+                     fmt::arg("L", length), fmt::arg("H", kH), fmt::arg("mu", kMu),
+                     fmt::arg("G", 12 * kMu * kU / (kH * kH)), fmt::arg("d", kD),
+                     fmt::arg("gamma", kGamma), fmt::arg("init", init), fmt::arg("extra", extra));
+}
+
+struct Run {
+  scene::Deck deck;
+  scene::Scene s;
+  dem::DemSolver& solver() { return dynamic_cast<dem::ParticleModule&>(*s.particles).solver(); }
+};
+
+Run make(const std::string& toml, const std::vector<std::string>& set) {
+  Run r{scene::Deck::from_string(toml, scene::full_schema(), set, "<test>"), {}};
+  r.s = scene::build_scene(r.deck);
+  r.s.initialize();
+  return r;
+}
+
+/// Positions by particle id.
+std::vector<std::array<double, 3>> positions(dem::DemSolver& s) {
+  const auto& p = s.particles();
+  std::vector<std::array<double, 3>> x(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    x.at(static_cast<std::size_t>(p.id[i])) = {p.x[i], p.y[i], p.z[i]};
+  return x;
+}
+
+struct PairRun {
+  std::vector<std::array<double, 4>> traj;  ///< per fluid step: x_a, y_a, x_b, y_b
+  long contact_step = -1;                   ///< first fluid step that ends in contact
+  double free_share = 0, wall_s = 0, dt = 0;
+  long sub = 0;
+};
+
+PairRun pair_run(bool multirate, double dt_dem, long steps) {
+  // A (id 0) at y = 0.30 H, B (id 1) 1.4 d downstream and 0.6 d nearer the wall: A is faster
+  // (Poiseuille shear ≈ 1.44 U d/H relative speed) and reaches B after ≈ 0.04 s.
+  const double ya = 0.30 * kH, yb = ya - 0.6 * kD, x0 = 0.5 * kH;
+  const std::string init = fmt::format(R"([particles.init]
+mode = "list"
+positions = [{:.17g}, {:.17g}, {:.17g}, {:.17g}]
+)",
+                                       x0, ya, x0 + 1.4 * kD, yb);
+  std::vector<std::string> set = {fmt::format("particles.time_step.multirate={}", multirate)};
+  if (dt_dem > 0) set.push_back(fmt::format("particles.time_step.dt={:.17g}", dt_dem));
+  const auto t0 = std::chrono::steady_clock::now();
+  Run r = make(channel_deck(4 * kH, init), set);
+  PairRun out;
+  out.dt = r.solver().dt();
+  out.sub = r.s.n_sub;
+  for (long k = 0; k < steps; ++k) {
+    r.s.step();
+    const auto x = positions(r.solver());
+    out.traj.push_back({x[0][0], x[0][1], x[1][0], x[1][1]});
+    if (out.contact_step < 0 && r.solver().probe_pair(0, 1).active) out.contact_step = k;
+  }
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto& m = r.solver().multirate_stats();
+  out.free_share = m.busy + m.free > 0 ? m.free / (m.busy + m.free) : 0;
+  return out;
+}
+
+/// Largest position difference over the trajectory, in particle diameters.
+double max_diff(const PairRun& a, const PairRun& b) {
+  double e = 0;
+  for (std::size_t k = 0; k < a.traj.size() && k < b.traj.size(); ++k)
+    for (int c = 0; c < 4; ++c) e = std::max(e, std::abs(a.traj[k][c] - b.traj[k][c]) / kD);
+  return e;
+}
+
+TEST(Multirate, ShearPairTouchesAndSticksAsTheSingleRateStep) {
+  omp_set_num_threads(1);
+  const long steps = 24000;  // 0.06 s of fluid steps (2.5 µs): contact at ≈ 0.04 s
+  const PairRun single = pair_run(false, 0, steps);
+  const PairRun multi = pair_run(true, 0, steps);
+  const PairRun fine = pair_run(false, single.dt / 10, steps);
+  ASSERT_GT(single.contact_step, 0) << "the pair never touched: the test compares nothing";
+  ASSERT_LT(single.contact_step, steps - 4000) << "too little of the stuck pair followed";
+  // The pair sticks: in contact at the end, centre distance below d (adhesive overlap).
+  const auto& e = single.traj.back();
+  EXPECT_LT(std::hypot(e[2] - e[0], e[3] - e[1]), kD);
+  const double t_single = double(single.contact_step), t_multi = double(multi.contact_step),
+               t_fine = double(fine.contact_step);
+  EXPECT_LE(std::abs(t_multi - t_single) / t_single, 1e-4)
+      << "contact at fluid step " << multi.contact_step << " vs " << single.contact_step;
+  const double err_mr = max_diff(multi, single), err_int = max_diff(fine, single);
+  EXPECT_LE(err_mr, 1e-4) << "multi-rate vs single-rate, max |Δx|/d over the run";
+  EXPECT_GT(multi.free_share, 0.5) << "the multi-rate run took no free flights: nothing tested";
+  fmt::print(
+      "shear pair: contact at fluid step single {} / multi-rate {} / single dt/10 {};\n"
+      "  max |Δx|/d vs single-rate: multi-rate {:.3g}, single dt/10 {:.3g} (integration error)\n"
+      "  wall s: single {:.3g}, multi-rate {:.3g} (free share {:.3f}), dt/10 {:.3g}; sub-steps "
+      "{} / {}\n",
+      single.contact_step, multi.contact_step, fine.contact_step, err_mr, err_int, single.wall_s,
+      multi.wall_s, multi.free_share, fine.wall_s, single.sub, fine.sub);
+  print_validation("multirate_shear_pair", err_mr, multi.wall_s,
+                   fmt::format("single_wall_s={:.4g} integration_error={:.3g} free_share={:.3f} "
+                               "contact_step={} contact_step_fine={}",
+                               single.wall_s, err_int, multi.free_share, multi.contact_step,
+                               static_cast<long>(t_fine)));
+}
+
+struct BenchRun {
+  std::vector<std::array<double, 3>> x;
+  dem::DemStats stats;
+  double free_share = 0, wall_s = 0;
+  long early = 0, windows = 0;
+};
+
+BenchRun bench_run(bool multirate, int threads, long steps) {
+  omp_set_num_threads(threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  Run r = make(channel_deck(8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n"),
+               {fmt::format("particles.time_step.multirate={}", multirate)});
+  r.solver().set_adaptive_team(false);
+  for (long k = 0; k < steps; ++k) r.s.step();
+  BenchRun b;
+  b.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  b.x = positions(r.solver());
+  b.stats = r.solver().stats();
+  const auto& m = r.solver().multirate_stats();
+  b.free_share = m.busy + m.free > 0 ? m.free / (m.busy + m.free) : 0;
+  b.early = m.early;
+  b.windows = m.windows;
+  return b;
+}
+
+TEST(Multirate, BenchSceneFollowsTheSingleRateStepAndIsThreadIndependent) {
+  // 2000 fluid steps = 5 ms: the random fill's closest pairs touch and stick, particles next to
+  // the walls freeze.
+  const long steps = 2000;
+  const BenchRun single = bench_run(false, 1, steps);
+  const BenchRun multi = bench_run(true, 1, steps);
+  const BenchRun multi2 = bench_run(true, 2, steps);
+  omp_set_num_threads(2);
+  ASSERT_GT(single.stats.contacts + single.stats.frozen, 0) << "no contact formed: nothing tested";
+  ASSERT_EQ(single.x.size(), multi.x.size());
+  double err = 0;
+  long differ = 0;
+  for (std::size_t i = 0; i < single.x.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      err = std::max(err, std::abs(single.x[i][c] - multi.x[i][c]) / kD);
+      differ += multi.x[i][c] != multi2.x[i][c];
+    }
+  EXPECT_LE(err, 1e-6) << "multi-rate vs single-rate, max |Δx|/d";
+  EXPECT_EQ(single.stats.contacts, multi.stats.contacts);
+  EXPECT_EQ(single.stats.frozen, multi.stats.frozen);
+  EXPECT_EQ(differ, 0) << "multi-rate: 1 and 2 threads differ";
+  EXPECT_GT(multi.free_share, 0.5);
+  EXPECT_GT(multi.windows, 0);
+  fmt::print(
+      "bench scene: {} particles, {} contacts, {} frozen; max |Δx|/d {:.3g}; free share {:.3f}, "
+      "{} windows ({} ended early); wall s single {:.3g}, multi-rate {:.3g} (2 threads {:.3g})\n",
+      single.x.size(), multi.stats.contacts, multi.stats.frozen, err, multi.free_share,
+      multi.windows, multi.early, single.wall_s, multi.wall_s, multi2.wall_s);
+  print_validation(
+      "multirate_bench_scene", err, multi.wall_s,
+      fmt::format("single_wall_s={:.4g} free_share={:.3f} contacts={} frozen={}", single.wall_s,
+                  multi.free_share, multi.stats.contacts, multi.stats.frozen));
+}
+
+}  // namespace
