@@ -609,8 +609,8 @@ def main():
                         if ln.startswith("end_time")][0].split("=")[1].strip()
             run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "full_quick" / stem,
                      [f"simulation.end_time={full_end}"], a.threads, a.reuse)
-            run_case(a.lbdem, quick_dir / f"{family(stem)}1.toml", OUT / "full_quick_ref" / family(stem),
-                     NO_ADHESION + [f"simulation.end_time={full_end}"], a.threads, a.reuse)
+            # N̄_tot is normalised by the quick reference's steady count (same deck without
+            # adhesion: steady from t_2D ≈ 10, so a full-length reference adds nothing)
         if a.stiffness:
             t_end = a.stiffness_t2d * H / U["A"]
             moduli = [m for m in a.stiffness_moduli.split(",") if m]
@@ -657,10 +657,7 @@ def main():
                      fig_pressure(q, ["3d_D1", "3d_D2"], "fig16_pressure.png", base)))
     fq = sets.get("full_quick", {})
     if fq:
-        frefs = {}
-        for d in (OUT / "full_quick_ref").glob("*") if (OUT / "full_quick_ref").exists() else []:
-            r = Run(d, d.name + "1")
-            frefs[d.name] = r.mean_ntot(REF_START[r.dim])
+        frefs = refs  # the quick references' steady counts (see the --full-quick runs above)
         figs.append(("Full physical time at the quick decks' stiffness: N̄_tot against t_2D",
                      fig_ntot(fq, [("full length", sorted(fq))], frefs, "fig7_ntot_full.png",
                               OUT / "full_quick", "t_2D = U t / H")))

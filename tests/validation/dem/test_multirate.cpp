@@ -9,12 +9,18 @@
 //     on the single-rate trajectories over a slice in which contacts form and particles freeze
 //     (positions within 1e-6 d), it really took free flights, and it is bitwise the same on 1
 //     and 2 threads.
+//  3. The same scene over 0.06 s at E*/100 (the quick decks' stiffness: aggregates form within a
+//     test's time), five seeds: per seed, the multi-rate run's aggregate-size distribution
+//     (singlets, doublets, 3–4, ≥ 5) and wall-attached count stay within the scatter of the
+//     single-rate runs over the five seeds (the runs part ways by chaos once contacts form, so
+//     the statistics, not the trajectories, must agree).
 #include <gtest/gtest.h>
 #include <omp.h>
 
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -32,7 +38,8 @@ constexpr double kH = 2.5e-4, kD = 1e-5, kU = 2.9167e-3, kMu = 1e-3;
 constexpr double kGamma = 8.29446e-4;  // φ = 15000 (γ = φ ρ_p U² R*, R* = r/2)
 
 /// The 2D channel (periodic along x) in the paper's one-way setting; `particles` is the init.
-std::string channel_deck(double length, const std::string& init, const std::string& extra = {}) {
+std::string channel_deck(double length, const std::string& init, const std::string& extra = {},
+                         double modulus = 6.5e6) {
   return fmt::format(R"(
 [simulation]
 dimension = 2
@@ -53,7 +60,7 @@ initial = "developed"
 [particles]
 diameter = {d}
 density = 2600.0
-effective_modulus = 6.5e6
+effective_modulus = {E}
 poisson_ratio = 0.3
 surface_energy = {gamma}
 restitution = 0.5
@@ -76,7 +83,8 @@ vtk = false
 )",
                      fmt::arg("L", length), fmt::arg("H", kH), fmt::arg("mu", kMu),
                      fmt::arg("G", 12 * kMu * kU / (kH * kH)), fmt::arg("d", kD),
-                     fmt::arg("gamma", kGamma), fmt::arg("init", init), fmt::arg("extra", extra));
+                     fmt::arg("gamma", kGamma), fmt::arg("init", init), fmt::arg("extra", extra),
+                     fmt::arg("E", modulus));
 }
 
 struct Run {
@@ -233,6 +241,73 @@ TEST(Multirate, BenchSceneFollowsTheSingleRateStepAndIsThreadIndependent) {
       "multirate_bench_scene", err, multi.wall_s,
       fmt::format("single_wall_s={:.4g} free_share={:.3f} contacts={} frozen={}", single.wall_s,
                   multi.free_share, multi.stats.contacts, multi.stats.frozen));
+}
+
+struct AggregateStats {
+  std::array<double, 5> v{};  ///< singlets, doublets, 3–4, ≥ 5 (particles in them), wall-attached
+  double wall_s = 0;
+};
+
+AggregateStats aggregate_run(bool multirate, int seed, double t_end) {
+  omp_set_num_threads(1);
+  const auto t0 = std::chrono::steady_clock::now();
+  const long steps = std::lround(t_end / 2.5e-6);
+  Run r = make(channel_deck(8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n",
+                            {}, 6.5e4),
+               {fmt::format("particles.time_step.multirate={}", multirate),
+                fmt::format("simulation.seed={}", seed)});
+  for (long k = 0; k < steps; ++k) r.s.step();
+  AggregateStats a;
+  a.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto lab = r.solver().aggregate_labels();
+  const auto& p = r.solver().particles();
+  std::map<std::int32_t, int> size;
+  for (auto l : lab) ++size[l];
+  for (std::size_t i = 0; i < lab.size(); ++i) {
+    const int n = size[lab[i]];
+    a.v[n == 1 ? 0 : n == 2 ? 1 : n <= 4 ? 2 : 3] += 1;
+  }
+  // wall-attached: frozen particles and every member of an aggregate holding one
+  std::map<std::int32_t, bool> walled;
+  for (std::size_t i = 0; i < lab.size(); ++i)
+    if (p.flags[i] & dem::kFrozen) walled[lab[i]] = true;
+  for (std::size_t i = 0; i < lab.size(); ++i) a.v[4] += walled.count(lab[i]) ? 1 : 0;
+  return a;
+}
+
+TEST(Multirate, AggregateStatisticsWithinTheScatterOfFiveSeeds) {
+  const double t_end = 0.06;
+  std::vector<AggregateStats> single, multi;
+  for (int seed = 1; seed <= 5; ++seed) {
+    single.push_back(aggregate_run(false, seed, t_end));
+    multi.push_back(aggregate_run(true, seed, t_end));
+  }
+  omp_set_num_threads(2);
+  const char* names[5] = {"singlets", "doublets", "3-4", ">=5", "wall-attached"};
+  double wall_single = 0, wall_multi = 0, worst = 0;
+  for (int c = 0; c < 5; ++c) {
+    double mean = 0, var = 0;
+    for (const auto& a : single) mean += a.v[c] / 5;
+    for (const auto& a : single) var += (a.v[c] - mean) * (a.v[c] - mean) / 4;
+    // The scatter of the five seeds (sample standard deviation), at least one particle.
+    const double sd = std::max(1.0, std::sqrt(var));
+    std::string row;
+    for (int k = 0; k < 5; ++k) {
+      const double d = std::abs(multi[k].v[c] - single[k].v[c]);
+      worst = std::max(worst, d / sd);
+      EXPECT_LE(d, 2 * sd) << names[c] << ", seed " << k + 1 << ": multi-rate " << multi[k].v[c]
+                           << ", single-rate " << single[k].v[c] << ", seed scatter " << sd;
+      row += fmt::format(" {:.0f}/{:.0f}", single[k].v[c], multi[k].v[c]);
+    }
+    fmt::print("{:>14}: single/multi per seed{}; mean {:.1f}, seed sd {:.2f}\n", names[c], row,
+               mean, sd);
+  }
+  ASSERT_GT(single[0].v[1] + single[0].v[2] + single[0].v[3], 10)
+      << "too few aggregates formed: the test compares nothing";
+  for (int k = 0; k < 5; ++k) wall_single += single[k].wall_s, wall_multi += multi[k].wall_s;
+  fmt::print("wall s (5 seeds): single {:.3g}, multi-rate {:.3g}\n", wall_single, wall_multi);
+  print_validation("multirate_aggregate_statistics", worst, wall_multi,
+                   fmt::format("single_wall_s={:.4g} seeds=5 t_end={}", wall_single, t_end));
 }
 
 }  // namespace
