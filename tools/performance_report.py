@@ -2,7 +2,7 @@
 """Run the benchmarks and refresh the generated tables in docs/performance.md.
 
     /usr/bin/python3 tools/performance_report.py [--lbdem build/release/lbdem]
-        [--only fluid|dem|lammps|coupled|channel|smalldem ...] [--repeats 3]
+        [--only fluid|dem|lammps|coupled|channel|smalldem|multirate ...] [--repeats 3]
         [--baseline OLD_LBDEM]   (smalldem: the same bench with a binary built before a change)
 
 Each table sits between `<!-- BEGIN name -->` and `<!-- END name -->` markers in
@@ -107,6 +107,22 @@ def channel_table(rows):
     return "\n".join(lines)
 
 
+def multirate_table(rows):
+    lines = ["| build | scene | particles | µs per DEM step | full case | speed-up | free flights | "
+             "contacts | integration | drag + coupling |", "|---|---|---|---|---|---|---|---|---|---|"]
+    base = {r["scene"]: r["us_per_dem_step"] for r in rows if r["build"] == rows[0]["build"]}
+    for r in rows:
+        full = r["full_case_wall_s"]
+        full_s = f"{full / 3600:.1f} h" if full >= 3600 else f"{full / 60:.1f} min"
+        pct = lambda k: f"{100 * r.get(k, 0):.0f} %"
+        sp = base.get(r["scene"], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
+        lines.append(f"| {r['build']} | {r['scene']} | {r['n']} | {r['us_per_dem_step']:.1f} | "
+                     f"{full_s} | {sp:.2f} | {pct('multirate_free_fraction')} | "
+                     f"{pct('contacts_share')} | {pct('integration_share')} | "
+                     f"{pct('coupling_share')} |")
+    return "\n".join(lines)
+
+
 def smalldem_table(rows):
     lines = ["| build | N | threads | DEM team | particle-steps/s | µs per step | "
              "speed-up 2 vs 1 thread |", "|---|---|---|---|---|---|---|"]
@@ -139,6 +155,21 @@ def bench_env(lbdem, what, repeats, env_list):
             run += [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
         runs.append(run)
     return runs
+
+
+def save_runs(raw, name, runs, loads=None):
+    """Tag every row with the load averages (when measured now) and keep the raw JSON lines."""
+    if loads is not None:
+        for run in runs:
+            for r in run:
+                r["load_average"] = loads
+    (raw / f"{name}.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run)
+                                       + "\n")
+
+
+def load_note(runs):
+    la = runs[0][0].get("load_average") if runs and runs[0] else None
+    return f" (1-minute load average {la[0]:.1f} before, {la[1]:.1f} after)" if la else ""
 
 
 def replace_block(text, name, body):
@@ -217,21 +248,50 @@ def main():
                     run += [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
                 runs.append(run)
             loads.append(load_average())
-            for run in runs:
-                for r in run:
-                    r["load_average"] = loads
-        (raw / "channel.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run)
-                                           + "\n")
+        save_runs(raw, "channel", runs, None if args.from_raw else loads)
         rows = median_rows(runs, lambda r: (r["scene"], r.get("dem_team", ""), r["threads"]),
                            ["us_per_dem_step", "sim_s_per_wall_s", "full_case_wall_s",
                             "fluid_share", "neighbors_share", "contacts_share", "coupling_share",
                             "integration_share", "analysis_share", "output_share"])
-        la = runs[0][0].get("load_average") if runs and runs[0] else None
-        load = f" (1-minute load average {la[0]:.1f} before, {la[1]:.1f} after)" if la else ""
+        load = load_note(runs)
         text = replace_block(text, "channel-bench",
                              f"`lbdem bench channel --json` with LBDEM_DEM_TEAM = one, all, "
                              f"unset (adaptive), median of {args.repeats} runs{load}:\n\n"
                              + channel_table(rows))
+    if "multirate" in args.only:
+        # Multi-rate sub-steps against the single-rate step (same binary, the deck switch) and,
+        # with --baseline, the binary of the commit before them; one thread, alternating.
+        if args.from_raw:
+            runs = bench(args.lbdem, "multirate", args.repeats, True)
+        else:
+            builds = [("after, single-rate", args.lbdem, ["--set",
+                                                          "particles.time_step.multirate=false"]),
+                      ("after, multi-rate", args.lbdem, [])]
+            if args.baseline:
+                builds.insert(0, ("before", args.baseline, []))
+            loads = [load_average()]
+            runs = []
+            for _ in range(args.repeats):
+                run = []
+                for name, exe, extra in builds:
+                    p = subprocess.run([str(exe), "bench", "channel", "--json", "--threads", "1",
+                                        *extra], capture_output=True, text=True, check=True)
+                    for l in p.stdout.splitlines():
+                        if l.startswith("{"):
+                            r = json.loads(l)
+                            r["build"] = name
+                            run.append(r)
+                runs.append(run)
+            loads.append(load_average())
+        save_runs(raw, "multirate", runs, None if args.from_raw else loads)
+        rows = median_rows(runs, lambda r: (r["build"], r["scene"]),
+                           ["us_per_dem_step", "full_case_wall_s", "contacts_share",
+                            "integration_share", "coupling_share", "multirate_free_fraction"])
+        load = load_note(runs)
+        text = replace_block(text, "multirate-bench",
+                             "`lbdem bench channel --json --threads 1` [`--set "
+                             "particles.time_step.multirate=false`], builds alternating, median "
+                             f"of {args.repeats} runs{load}:\n\n" + multirate_table(rows))
     if "smalldem" in args.only:
         env = {"LBDEM_BENCH_DEM_SIZES": "8,9", "LBDEM_BENCH_DEM_FRACTIONS": "0.3",
                "LBDEM_BENCH_DEM_STEPS": "2000"}
@@ -259,15 +319,10 @@ def main():
                             run.append(r)
                 runs.append(run)
             loads.append(load_average())
-            for run in runs:
-                for r in run:
-                    r["load_average"] = loads
-        (raw / "smalldem.jsonl").write_text("\n".join(json.dumps(r) for run in runs for r in run)
-                                            + "\n")
+        save_runs(raw, "smalldem", runs, None if args.from_raw else loads)
         rows = median_rows(runs, lambda r: (r["build"], r["n"], r["threads"]),
                            ["particle_steps_per_s"])
-        la = runs[0][0].get("load_average") if runs and runs[0] else None
-        load = f" (1-minute load average {la[0]:.1f} before, {la[1]:.1f} after)" if la else ""
+        load = load_note(runs)
         text = replace_block(text, "smalldem-bench",
                              "`LBDEM_BENCH_DEM_SIZES=8,9 LBDEM_BENCH_DEM_FRACTIONS=0.3 "
                              "LBDEM_BENCH_DEM_STEPS=2000 lbdem bench dem --json`, builds "
