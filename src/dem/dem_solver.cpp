@@ -119,7 +119,8 @@ void DemSolver::step() {
   time_ += dt;
   ++steps_;
   times_.integrate += seconds(t0, t1);
-  if (!split) kick_nc_ = drag ? n : 0;  // this step's second kick filled kick_c_
+  if (!split)
+    kick_nc_ = drag ? n : 0, kick_gen_ = drag_gen_;  // this step's second kick filled kick_c_
   if (split) {
     if (need_rebuild_ || leave || maxd2 > lim2) {
       rebuild();
@@ -598,6 +599,7 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
   const Real* __restrict dux = drag_[1].data();
   const Real* __restrict duy = drag_[2].data();
   const Real* __restrict duz = drag_[3].data();
+  const std::size_t nc = kick_gen_ == drag_gen_ ? std::min(kick_nc_, P.size()) : 0;
   // Orphaned, in the team of step() or compute_forces; nowait: the team ends right after.
 #pragma omp for schedule(static) nowait
   for (std::size_t q = 0; q < na; ++q) {
@@ -682,7 +684,9 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
           P.kdt[i] += kh;
         }
       } else {
-        const Real hm = half * P.inv_m[i], hI = half * P.inv_I[i], c = drag_kick_factor(k, hm);
+        const Real hm = half * P.inv_m[i], hI = half * P.inv_I[i];
+        // K, h and m as when kick_c_ was filled (no drag refill since): the same c, no expm1
+        const Real c = i < nc ? kick_c_[i] : drag_kick_factor(k, hm);
         kick_c_[i] = c;
         const V3 v0{P.vx[i], P.vy[i], P.vz[i]};
         const V3 v1{drag_kick(v0.x, F.x, k, dux[i], c), drag_kick(v0.y, F.y, k, duy[i], c),
@@ -724,6 +728,7 @@ void DemSolver::compute_forces(bool kick) {
     for (auto& d : drag_) d.assign(n, 0.0);
     external_->drag(p_, time_,
                     DragArrays{drag_[0].data(), drag_[1].data(), drag_[2].data(), drag_[3].data()});
+    ++drag_gen_;  // kick_c_ no longer matches K
   }
   const auto t1 = Clock::now();
   froze_flag_ = 0;
@@ -736,6 +741,7 @@ void DemSolver::compute_forces(bool kick) {
                                                          : 1;
   detail::run_team(team, [&] { force_team(kick, nullptr, n); });
   kick_nc_ = kick && drag_on_ ? n : 0;
+  kick_gen_ = drag_gen_;
   if (froze_flag_) need_rebuild_ = true;
   wall_probe_active_ = probe_hit_flag_ != 0;
   times_.hooks += seconds(t0, t1);

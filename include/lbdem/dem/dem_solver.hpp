@@ -282,6 +282,9 @@ class DemSolver {
   /// set_dt(); slots beyond (inserted since) compute c. Not checkpointed (recomputed, same bits).
   std::vector<Real> kick_c_;
   std::size_t kick_nc_ = 0;
+  /// Refills of drag_ (drag_gen_) and the refill kick_c_ was computed with (kick_gen_): the second
+  /// kick reuses kick_c_ while they agree (K unchanged within a fluid step). Scratch, like kick_c_.
+  std::uint64_t drag_gen_ = 0, kick_gen_ = ~std::uint64_t{0};
   bool drag_on_ = false;  ///< drag_ holds the drag of the last evaluation
   void first_kick_drag(Real& maxd2, const std::int32_t* act, std::size_t na);  ///< like kick_drift
   void ensure_drag_storage(std::size_t n);
