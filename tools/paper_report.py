@@ -358,6 +358,9 @@ def write_report(sets, refs, stiff, figs, args):
     add(READING)
     for text in findings(q, refs):
         add(text)
+    fq = sets.get("full_quick", {})
+    if fq:
+        add(full_length_findings(fq, refs))
     add("## Figures\n")
     for cap, path in figs:
         add(f"**{cap}**\n\n![{cap}]({path})\n")
@@ -383,6 +386,58 @@ def write_report(sets, refs, stiff, figs, args):
         add("![stiffness](paper/stiffness.png)\n")
     (DOCS / "paper-comparison.md").write_text("\n".join(L) + "\n")
     print("wrote docs/paper-comparison.md")
+
+
+def clog_time(r, share=0.95):
+    """First t_2D from which every later row has ≥ share of the particles wall-attached."""
+    t, n = r.ntot()
+    w = col(r.agg, "wall_particles")
+    if w is None or len(t) == 0:
+        return math.nan
+    frac = np.where(n > 0, w / np.maximum(n, 1), 0.0)
+    bad = np.nonzero(frac < share)[0]
+    k = 0 if len(bad) == 0 else bad[-1] + 1
+    return float(r.t_dimless(t[k])) if k < len(t) else math.nan
+
+
+def full_length_findings(fq, refs):
+    """The quick decks run for the paper's full physical time (--full-quick)."""
+    t = ["## Full physical time at the quick decks' stiffness (--full-quick)\n",
+         "The quick decks (E*/100) run towards the paper's full length (t_2D = 116 for A.4, 235 "
+         "for C.4), N̄_tot normalised by the quick reference's steady count. A run marked "
+         "*interrupted* stopped at the time shown (SIGTERM: a checkpoint from which "
+         "`lbdem run DECK --restart` continues); the runs were restarted once from their "
+         "checkpoints with the multi-rate binary (`particles.time_step.multirate`, same physics "
+         "to 10⁻⁹ d: docs/dem.md).\n",
+         "| case | status | t_2D reached | N̄_tot (t_2D ≥ 10) | N̄_tot (end) | wall-attached share "
+         "(end) | frozen (end) | clogged from t_2D (≥ 95 % wall-attached) | injection delays | "
+         "mean crossing size x/W = 6 |", "|---|---|---|---|---|---|---|---|---|---|"]
+    clog = {}
+    for stem, r in sorted(fq.items()):
+        tt, n = r.ntot()
+        ref = refs.get(family(stem), math.nan)
+        w = r.wall_particles_end()
+        share = w / n[-1] if len(n) and n[-1] > 0 else math.nan
+        delays = col(r.series, "particles_inject_delays")
+        clog[stem] = clog_time(r)
+        t.append(f"| {stem} | {r.status} | {fmtv(r.t_end_dimless(), '.1f')} | "
+                 f"{fmtv(r.mean_ntot(10.0) / ref)} | "
+                 f"{fmtv(float(n[-1]) / ref if len(n) else math.nan)} | {fmtv(share)} | "
+                 f"{fmtv(r.frozen_end(), '.0f')} | {fmtv(clog[stem], '.1f')} | "
+                 f"{fmtv(float(delays[-1]) if delays is not None and len(delays) else math.nan, '.0f')} | "
+                 f"{fmtv(r.mean_crossing_size())} |")
+    ok = None if "2d_C4" not in clog else bool(not math.isnan(clog["2d_C4"]))
+    others = [f"{k} (from t_2D = {fmtv(v, '.1f')})" for k, v in sorted(clog.items())
+              if k != "2d_C4" and not math.isnan(v)]
+    t.append(f"\nFinding 3 at full length: C.4 clogs (every particle in the channel attached to "
+             f"the wall from some t_2D on, the inlet crowded so that injection is delayed): "
+             f"{verdict(ok)}. "
+             + (f"At the quick decks' stiffness {', '.join(others)} clog(s) too, which the paper "
+                "does not report for A.4: E*/100 particles stick far more easily (the sticking "
+                "velocity grows as E*^(-1/3), 4.6×), so clogging comes earlier and at lower Re; "
+                "once clogged, nothing moves (kinetic energy ≈ 10⁻³⁷ J) and the rest of the run "
+                "only keeps the clog.\n" if others else "\n"))
+    return "\n".join(t)
 
 
 STAT_START = {2: 6.0, 3: 2.0}  # the quick decks' [analysis] start, in t_2D and t_3D

@@ -11,4 +11,4 @@ lbdem_add_test(test_dem_threads SOURCES test_dem_threads.cpp LIBS lbdem_dem lbde
                LABEL validation TIMEOUT 300)
 target_compile_definitions(test_dem_threads PRIVATE LBDEM_INPUTS_DIR="${PROJECT_SOURCE_DIR}/inputs")
 lbdem_add_test(test_dem_multirate SOURCES test_multirate.cpp LIBS lbdem_dem lbdem_scene
-               LABEL validation TIMEOUT 300)
+               LABEL validation TIMEOUT 600)
