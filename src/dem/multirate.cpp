@@ -81,11 +81,11 @@ bool DemSolver::classify_window(Real T) {
     return norm(d) - (P.r[i] + P.r[j]);
   };
   auto never = [&](std::int64_t k) { return !mono_ && pc_[static_cast<std::size_t>(k)].m == 0; };
-  long n_free = 0;
+  long n_free = 0, n_cand = 0;
   detail::run_team(team, [&] {
   // 1. Candidates: no contact, a bounded flight that stays inside the skin, the walls and the
   //    open ends.
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) reduction(+ : n_cand)
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint8_t fl = P.flags[i];
       const V3 v{P.vx[i], P.vy[i], P.vz[i]};
@@ -129,9 +129,13 @@ bool DemSolver::classify_window(Real T) {
       mr_cand_[i] = cand ? 1 : 0;
       mr_d_[i] = d;
       mr_reach_[i] = reach;
+      n_cand += cand ? 1 : 0;
     }
-    // 2. Free: every listed partner beyond d_i + its reach (a candidate that ends busy keeps
-    //    its reach, so one pass decides).
+    // Too few candidates for a window (an aggregated or clogged channel): decline before the
+    // gap pass (every thread reads the same reduced count after the loop's barrier).
+    if (n_cand == 0 || static_cast<double>(n_cand) < kMinFreeShare * static_cast<double>(n)) return;
+      // 2. Free: every listed partner beyond d_i + its reach (a candidate that ends busy keeps
+      //    its reach, so one pass decides).
 #pragma omp for schedule(static) reduction(+ : n_free)
     for (std::size_t i = 0; i < n; ++i) {
       if (!mr_cand_[i]) continue;
