@@ -618,6 +618,11 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
 - **Two-way cases** (D.1, D.2): the LBM fluid (TRT, dx = 10 µm ≈ d_p, like the paper's 84 000
   cells), Beetstra drag, Peskin-4 kernel and 4 filter passes, adhesive JKR walls without freeze
   (resuspension possible, as in LIGGGHTS), Mindlin sliding and Dominik–Tielens rolling.
+- **Wall times.** The 2D quick runs and 3D A.4, D.1, D.2 ran with the single-rate DEM step
+  under a 1-minute load of 4–10; 3D A.1–A.3, the references of 3D A, the stiffness series and
+  the full-length runs' continuations ran with multi-rate sub-steps
+  (`particles.time_step.multirate`, docs/dem.md: the same answers to 10⁻⁹ d) at a load of 2–4.
+  Compare wall times only within one group.
 - **DEM step.** lbdem's automatic step (8.1·10⁻⁸ s at E* = 6.5 MPa, set by the Rayleigh
   criterion). Table 1's steps read as U·Δt/H give ≈ 10⁻⁷ s for every case (physics.md §1.6).
 - **End times.** t_2D = Ut/H = 116/155/235 (≈ 10 s for every case), t_3D = Ut/(2R) = 50
@@ -654,7 +659,11 @@ def main():
                      a.reuse)
         for fam in fams:  # non-adhesive references: the family's φ = 15 deck with γ = 0
             stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
-            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, NO_ADHESION,
+            # γ = 0 leaves no rolling resistance (Dominik–Tielens k_R ∝ F_c), and the deck
+            # check refuses that model without JKR: switch it off in the two-way references
+            ref_sets = NO_ADHESION + (["particles.contact.rolling=none"]
+                                      if fam.endswith(("D1", "D2")) else [])
+            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, ref_sets,
                      a.threads, a.reuse)
         for stem in [s for s in a.full.split(",") if s]:
             run_case(a.lbdem, ROOT / "inputs/paper" / f"{stem}.toml", OUT / "full" / stem, [],
