@@ -31,10 +31,8 @@ void dispatch(F&& f, BoolPack<Bs...>, bool b, R... r) {
     dispatch(f, BoolPack<Bs..., false>{}, r...);
 }
 
-using Clock = std::chrono::steady_clock;
-inline double seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+using detail::Clock;
+using detail::seconds;
 
 inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   const auto lo = static_cast<std::uint64_t>(std::min(a, b));

@@ -28,10 +28,8 @@
 namespace lbdem::dem {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+using detail::Clock;
+using detail::seconds;
 /// Reach floor of a busy particle (fraction of its radius): room for the small motions of a
 /// particle in contact before its window has to end.
 constexpr Real kReachFloor = 1e-3;

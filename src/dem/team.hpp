@@ -1,7 +1,14 @@
-// One place for how the DEM opens its thread team.
+// Internal helpers of the solver's translation units (dem_solver.cpp, multirate.cpp): how the
+// DEM opens its thread team, and the clock of its phase timers.
 #pragma once
+#include <chrono>
 
 namespace lbdem::dem::detail {
+
+using Clock = std::chrono::steady_clock;
+inline double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 /// Run f() on a team of `team` threads, or on the calling thread alone without opening a
 /// parallel region (team ≤ 1). f holds orphaned worksharing (`omp for`, `single`, `master`):
