@@ -76,6 +76,17 @@ void declare_keys(scene::Schema& s) {
            "F = -F_c; for cross-checks with LAMMPS)")
       .fallback(std::string("marshall"))
       .choices({"marshall", "lammps"});
+  s.boolean("particles.contact.locate_events",
+            "JKR: locate contact onset and break inside the DEM step and correct the step's "
+            "impulse for the force jump there (docs/dem.md, \"Contact events\"); false: the "
+            "plain velocity-Verlet step, as LAMMPS")
+      .fallback(true);
+  s.string("particles.contact.damping_velocity",
+           "velocity of the normal dashpot: predicted (2v^{n+1/2} - v^n, the velocity at the "
+           "force's time: second order) | half_step (v^{n+1/2}, first order, as LAMMPS); "
+           "docs/dem.md")
+      .fallback(std::string("predicted"))
+      .choices({"predicted", "half_step"});
 
   s.table("particles.walls", "Particle-wall contact (rigid walls; same law as particle pairs).",
           false);

@@ -96,6 +96,8 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   base.twist_cap = d.real("particles.twisting_cap");
   base.break_ratio =
       d.string("particles.contact.break_rule") == "lammps" ? contact::kJkrLoadPulloffRatio : -1.0;
+  base.locate = d.boolean("particles.contact.locate_events");
+  base.predict = d.string("particles.contact.damping_velocity") == "predicted";
   cfg_.pair = base;
   cfg_.pair.E = youngs_ / (2 * (1 - nu * nu));
   cfg_.pair.G = G / (2 * (2 - nu));

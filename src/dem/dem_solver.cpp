@@ -231,6 +231,9 @@ void DemSolver::kick_drift(Real& maxd2, const std::int32_t* act, std::size_t na)
   Real* __restrict wx = P.wx.data();
   Real* __restrict wy = P.wy.data();
   Real* __restrict wz = P.wz.data();
+  Real* __restrict v0x = P.v0x.data();
+  Real* __restrict v0y = P.v0y.data();
+  Real* __restrict v0z = P.v0z.data();
   const Real* __restrict fx = P.fx.data();
   const Real* __restrict fy = P.fy.data();
   const Real* __restrict fz = P.fz.data();
@@ -253,6 +256,7 @@ void DemSolver::kick_drift(Real& maxd2, const std::int32_t* act, std::size_t na)
     const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
     const Real mk = (fl[i] & (kFrozen | kDriven)) ? 0.0 : 1.0;
     const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
+    v0x[i] = vx[i], v0y[i] = vy[i], v0z[i] = vz[i];
     vx[i] += hm * fx[i];
     vy[i] += hm * fy[i];
     vz[i] += hm * fz[i];
@@ -287,6 +291,9 @@ void DemSolver::first_kick_drag(Real& maxd2, const std::int32_t* act, std::size_
   Real* __restrict wx = P.wx.data();
   Real* __restrict wy = P.wy.data();
   Real* __restrict wz = P.wz.data();
+  Real* __restrict vnx = P.v0x.data();
+  Real* __restrict vny = P.v0y.data();
+  Real* __restrict vnz = P.v0z.data();
   const Real* __restrict fx = P.fx.data();
   const Real* __restrict fy = P.fy.data();
   const Real* __restrict fz = P.fz.data();
@@ -328,6 +335,7 @@ void DemSolver::first_kick_drag(Real& maxd2, const std::int32_t* act, std::size_
     const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
     const Real c = fixed ? 0.0 : i < nc ? kc[i] : drag_kick_factor(k, hm);
     const Real v0x = vx[i], v0y = vy[i], v0z = vz[i];
+    vnx[i] = v0x, vny[i] = v0y, vnz[i] = v0z;
     vx[i] = drag_kick(v0x, fx[i], k, ux[i], c);
     vy[i] = drag_kick(v0y, fy[i], k, uy[i], c);
     vz[i] = three_d ? drag_kick(v0z, fz[i], k, uz[i], c) : v0z + c * fz[i];  // 2D: F_z = 0
@@ -500,7 +508,13 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
   // and n × F_t or T_j), gathered in particle_sweep. Same summation order as a separate gather.
   const Real dt = cfg_.dt;
   ParticleStore& P = p_;
-  const contact::ContactMaterial mat = cfg_.pair;
+  contact::ContactMaterial mat = cfg_.pair;
+  // Events are located in steps only: the first evaluation (initialize) has no step behind it.
+  mat.locate = mat.locate && initialized_;
+  mat.predict = mat.predict && initialized_ && S::kDamp;  // v^n exists once a step has run
+  const Real* __restrict V0X = P.v0x.data();
+  const Real* __restrict V0Y = P.v0y.data();
+  const Real* __restrict V0Z = P.v0z.data();
   const std::int64_t* __restrict first = nl_.first.data();
   const std::int32_t* __restrict pj = nl_.pj.data();
   const std::uint8_t* __restrict code = nl_.shift_code.data();
@@ -537,7 +551,7 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
         touch[k] = 0;
         continue;
       }
-      if (h.active && r2 >= c.r_break * c.r_break) {
+      if (h.active && r2 >= c.r_break * c.r_break && !mat.locate) {
         h = ContactHistory{};
         touch[k] = 0;
         continue;
@@ -554,6 +568,13 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
       g.r_i = ri;
       g.r_j = rj;
       g.jkr = c.jkr;
+      if (mat.predict) {
+        g.predicted = true;
+        g.v_damp =
+            dot(V3{2 * VX[i] - V0X[i] - 2 * VX[j] + V0X[j], 2 * VY[i] - V0Y[i] - 2 * VY[j] + V0Y[j],
+                   2 * VZ[i] - V0Z[i] - 2 * VZ[j] + V0Z[j]},
+                g.n);
+      }
       contact::ContactOut o;
       if (contact::evaluate_contact<S>(g, mat, h, dt, o)) {
         Fo += o.F_i;
@@ -583,7 +604,9 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
   const V3 g = cfg_.gravity;
   const bool gravity = g.x != 0 || g.y != 0 || g.z != 0;
   const int nw = P.n_walls;
-  const contact::ContactMaterial wm = cfg_.wall;
+  contact::ContactMaterial wm = cfg_.wall;
+  wm.locate = wm.locate && initialized_;
+  wm.predict = wm.predict && initialized_ && SW::kDamp;
   const PairForce* __restrict pf = pf_.data();
   const std::uint8_t* __restrict touch = touch_.data();
   const bool extra = cfg_.choice.rolling || cfg_.choice.twisting;
@@ -643,6 +666,11 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
           cg.r_i = r;
           cg.r_j = 0;
           if constexpr (SW::kJkr) cg.jkr = contact::jkr_constants(wg.R_eff, wm.E, wm.gamma);
+          if (wm.predict) {
+            cg.predicted = true;
+            cg.v_damp = dot(
+                V3{2 * P.vx[i] - P.v0x[i], 2 * P.vy[i] - P.v0y[i], 2 * P.vz[i] - P.v0z[i]}, wg.n);
+          }
           contact::ContactOut o;
           if (contact::evaluate_contact<SW>(cg, wm, h, dt, o)) {
             F += o.F_i;

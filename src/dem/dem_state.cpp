@@ -156,6 +156,7 @@ void DemSolver::load(const State& s, const std::string& prefix) {
       {"r", &P.r},   {"m", &P.m},   {"inv_m", &P.inv_m}, {"inv_I", &P.inv_I}, {"xb", &P.xb},
       {"yb", &P.yb}, {"zb", &P.zb}};
   for (const auto& [name, v] : reals) *v = s.get<Real>(st + name, n);
+  P.v0x = P.vx, P.v0y = P.vy, P.v0z = P.vz;  // within-step only: the next first kick writes it
   for (auto [name, v] : {std::pair{"jx", &P.jx}, std::pair{"jy", &P.jy}, std::pair{"jz", &P.jz},
                          std::pair{"kdt", &P.kdt}})
     *v = s.get<Real>(st + name, acc ? n : 0);

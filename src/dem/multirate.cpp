@@ -195,6 +195,7 @@ void DemSolver::sync_free(Real Ts, bool whole, Real& maxd2) {
       const Real K = drag ? drag_[0][i] : 0.0;
       const V3 u = drag ? V3{drag_[1][i], drag_[2][i], drag_[3][i]} : V3{};
       const V3 v0{P.vx[i], P.vy[i], P.vz[i]};
+      P.v0x[i] = v0.x, P.v0y[i] = v0.y, P.v0z[i] = v0.z;  // frozen, driven: v^n = v
       if (P.flags[i] & (kFrozen | kDriven)) {
         // Not kicked (frozen: v = 0, driven: constant v); the drag still exchanges momentum.
         P.x[i] += Ts * v0.x, P.y[i] += Ts * v0.y, P.z[i] += Ts * v0.z;
@@ -218,6 +219,14 @@ void DemSolver::sync_free(Real Ts, bool whole, Real& maxd2) {
         const V3 v1{drag_kick(v0.x, F.x, K, u.x, c), drag_kick(v0.y, F.y, K, u.y, c),
                     two_d ? v0.z + c * F.z : drag_kick(v0.z, F.z, K, u.z, c)};
         P.vx[i] = v1.x, P.vy[i] = v1.y, P.vz[i] = v1.z;
+        if (!whole) {
+          // v^n of the sub-step that ends at Ts (the dashpot's predictor, were a contact to form
+          // in the evaluation that follows): the flight's velocity at Ts - h.
+          const Real tn = Ts - cfg_.dt, cn = drag_kick_factor(K, tn * im);
+          P.v0x[i] = drag_kick(v0.x, F.x, K, u.x, cn);
+          P.v0y[i] = drag_kick(v0.y, F.y, K, u.y, cn);
+          P.v0z[i] = two_d ? v0.z + cn * F.z : drag_kick(v0.z, F.z, K, u.z, cn);
+        }
         const Real hI = tv * P.inv_I[i];
         P.wx[i] += hI * P.tx[i], P.wy[i] += hI * P.ty[i], P.wz[i] += hI * P.tz[i];
         if (drag && K != 0) {

@@ -11,6 +11,7 @@ std::size_t ParticleStore::add(std::int64_t pid, Real px, Real py, Real pz, Real
   const Real inertia = 0.4 * mass * radius * radius;
   x.push_back(px), y.push_back(py), z.push_back(pz);
   vx.push_back(pvx), vy.push_back(pvy), vz.push_back(pvz);
+  v0x.push_back(pvx), v0y.push_back(pvy), v0z.push_back(pvz);
   wx.push_back(0), wy.push_back(0), wz.push_back(0);
   fx.push_back(0), fy.push_back(0), fz.push_back(0);
   tx.push_back(0), ty.push_back(0), tz.push_back(0);
@@ -57,6 +58,8 @@ void ParticleStore::permute(const std::vector<std::int32_t>& perm) {
   thread_local std::vector<Real> tr;
   for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &r, &m, &inv_m, &inv_I, &xb, &yb, &zb})
     apply_perm(*a, perm, tr);
+  // v^n: a rebuild comes between the first half kick and the force evaluation of its step.
+  for (auto* a : {&v0x, &v0y, &v0z}) apply_perm(*a, perm, tr);
   if (drag_accumulators)
     for (auto* a : {&jx, &jy, &jz, &kdt}) apply_perm(*a, perm, tr);
   // Forces and torques are recomputed right after every rebuild: no need to carry them.
@@ -77,7 +80,7 @@ void ParticleStore::permute(const std::vector<std::int32_t>& perm) {
 }
 
 std::size_t ParticleStore::bytes_per_particle() const {
-  return (22 + (drag_accumulators ? 4 : 0)) * sizeof(Real) + sizeof(std::int64_t) + 1 + 4 +
+  return (25 + (drag_accumulators ? 4 : 0)) * sizeof(Real) + sizeof(std::int64_t) + 1 + 4 +
          static_cast<std::size_t>(n_walls) * sizeof(ContactHistory);
 }
 

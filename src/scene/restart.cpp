@@ -22,6 +22,14 @@ bool restart_may_change(const std::string& key) {
          key.rfind("output.", 0) == 0 || key == "particles.time_step.multirate";
 }
 
+/// Keys added after checkpoints were first written, with the value that reproduces what the
+/// older binary did: a checkpoint without the key continues when the deck sets that value.
+const char* legacy_value(const std::string& key) {
+  if (key == "particles.contact.locate_events") return "false";
+  if (key == "particles.contact.damping_velocity") return "\"half_step\"";
+  return nullptr;
+}
+
 std::string value_text(const Deck& d, const KeySpec& k) {
   switch (k.type) {
     case ValueType::kReal:
@@ -123,8 +131,20 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
       if (l.empty()) return std::string("no value");
       return l.compare(k.size(), 3, " = ") == 0 ? l.substr(k.size() + 3) : l.substr(k.size() + 1);
     };
+    const char* legacy = legacy_value(k);
+    if (la.empty() && legacy && value(lb) == legacy) continue;
+    if (la.empty() && legacy) {
+      std::string bare = legacy;
+      bare.erase(std::remove(bare.begin(), bare.end(), '"'), bare.end());
+      diff.push_back(
+          fmt::format("  {}: checkpoint has no value (written before the key; "
+                      "--set {}={} continues it as written), this deck {}",
+                      k, k, bare, value(lb)));
+      continue;
+    }
     diff.push_back(fmt::format("  {}: checkpoint has {}, this deck {}", k, value(la), value(lb)));
   }
+  if (diff.empty()) return;  // only keys added since, at the values of the older binary
   std::string list;
   for (std::size_t i = 0; i < diff.size() && i < 12; ++i) list += "\n" + diff[i];
   if (diff.size() > 12) list += fmt::format("\n  ... and {} more", diff.size() - 12);

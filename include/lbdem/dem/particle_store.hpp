@@ -29,6 +29,9 @@ struct ParticleStore {
   std::vector<Real> x, y, z;     ///< m, position
   std::vector<Real> vx, vy, vz;  ///< m/s, velocity
   std::vector<Real> wx, wy, wz;  ///< rad/s, angular velocity
+  /// m/s, velocity at the start of the current step: written by the first half kick, read by
+  /// the dashpot's predictor 2v^{n+1/2} - v^n (docs/dem.md); meaningful within a step only.
+  std::vector<Real> v0x, v0y, v0z;
   std::vector<Real> fx, fy, fz;  ///< N, force of the current step
   std::vector<Real> tx, ty, tz;  ///< N m, torque of the current step
   std::vector<Real> r;           ///< m, radius

@@ -253,3 +253,110 @@ TEST(ContactLaw, HertzNoAdhesion) {
   EXPECT_NEAR(o.F_ne, 4.0 / 3.0 * kE * a * a * a / kR, 1e-12 * o.F_ne);
   EXPECT_NEAR(o.F_n - o.F_ne, tsuji_eta(mat.alpha, 1e-12, kE, a) * 1e-3, 1e-12 * o.F_n);
 }
+
+namespace {
+/// ∫ F(δ(t)) dt by midpoint quadrature for δ moving linearly from d0 to d1 at rate dδ/dt = v,
+/// along the stable branch (elastic JKR force, warm-started root per node).
+Real jkr_impulse_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
+  const int n = 200000;
+  Real q = 0, a = 0;
+  for (int i = 0; i < n; ++i) {
+    const Real d = d0 + (d1 - d0) * (i + 0.5) / n;
+    a = jkr_contact_radius(d, c, a);
+    q += jkr_force(a, c);
+  }
+  return q * (d1 - d0) / n / v;
+}
+}  // namespace
+
+TEST(JkrKernel, WorkRatioIsTheForceIntegral) {
+  // ∫ F dδ between two points of the stable branch, against quadrature.
+  const int n = 200000;
+  const Real xa = 0.3, xb = 1.4;
+  Real q = 0;
+  for (int i = 0; i < n; ++i) {
+    const Real x0 = xa + (xb - xa) * i / n, x1 = xa + (xb - xa) * (i + 1) / n;
+    q += jkr_force_ratio(0.5 * (x0 + x1)) * (jkr_overlap_ratio(x1) - jkr_overlap_ratio(x0));
+  }
+  EXPECT_NEAR(jkr_work_ratio(xa, xb), q, 1e-8);
+  EXPECT_NEAR(jkr_work_ratio(xb, xa), -q, 1e-8);
+}
+
+TEST(JkrKernel, OnsetEventGivesTheImpulseOfThePartInContact) {
+  // A pair that touched after the part s of the step: the evaluation's force F' makes the
+  // step's share dt/2·F' + (the next half kick's dt/2·F') carry the exact elastic impulse of
+  // the part in contact plus the next half kick's dt/2·F(δ^{n+1}) (no damping here).
+  using S = Slots<true, false, false, false, false>;
+  const auto c = jkr_constants(kR, kE, kGamma);
+  const Real v = 2e-3, dt = 1e-8;
+  ContactMaterial mat;
+  mat.E = kE, mat.gamma = kGamma, mat.locate = true;
+  for (Real s : {0.0, 0.3, 0.9}) {
+    ContactGeom g;
+    g.n = V3{1, 0, 0};
+    g.delta = (1 - s) * v * dt;
+    g.v_rel = V3{v, 0, 0};
+    g.R = kR, g.m = 6.8e-13, g.jkr = c;
+    ContactHistory h;
+    ContactOut o;
+    ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
+    const Real a = jkr_contact_radius(g.delta, c, 0), F1 = jkr_force(a, c);
+    const Real J = jkr_impulse_quadrature(c, 0.0, g.delta, v);  // contact part of this step
+    // o.F_n·dt = J (this step) + dt/2·F1 (the next step's first half kick).
+    EXPECT_NEAR(o.F_n * dt, J + 0.5 * dt * F1, 1e-6 * c.F_c * dt) << "s=" << s;
+    EXPECT_EQ(h.active, 1);
+  }
+  // Off: the plain evaluation; a particle placed in contact (δ > v dt): nothing corrected.
+  for (bool locate : {false, true}) {
+    mat.locate = locate;
+    ContactGeom g;
+    g.n = V3{1, 0, 0};
+    g.delta = locate ? 2 * v * dt : 0.5 * v * dt;
+    g.v_rel = V3{v, 0, 0};
+    g.R = kR, g.m = 6.8e-13, g.jkr = c;
+    ContactHistory h;
+    ContactOut o;
+    ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
+    EXPECT_EQ(o.F_n, jkr_force(jkr_contact_radius(g.delta, c, 0), c));
+  }
+}
+
+TEST(JkrKernel, BreakEventOwesTheImpulseUpToTheBreak) {
+  // A contact at δ^n (contact radius a_n) separating past δ_b = -δ_c within the step: the
+  // evaluation returns F' with dt·F' = ∫_{t_n}^{t_b} F dt - dt/2·F^n, and no contact remains.
+  using S = Slots<true, false, false, false, false>;
+  const auto c = jkr_constants(kR, kE, kGamma);
+  const Real dt = 1e-8;
+  ContactMaterial mat;
+  mat.E = kE, mat.gamma = kGamma, mat.locate = true, mat.break_ratio = -1;
+  const Real d_n = -0.9 * c.delta_c;
+  const Real a_n = jkr_contact_radius(d_n, c, 0);
+  for (Real s : {0.2, 0.7}) {
+    const Real sep = (d_n + c.delta_c) / s;  // the overlap falls by this in the step
+    ContactGeom g;
+    g.n = V3{1, 0, 0};
+    g.delta = d_n - sep;
+    g.v_rel = V3{-sep / dt, 0, 0};
+    g.R = kR, g.m = 6.8e-13, g.jkr = c;
+    ContactHistory h;
+    h.active = 1, h.a = a_n;
+    ContactOut o;
+    ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
+    EXPECT_EQ(h.active, 0);
+    const Real J = jkr_impulse_quadrature(c, d_n, -c.delta_c, -sep / dt);
+    EXPECT_NEAR(o.F_n * dt, J - 0.5 * dt * jkr_force(a_n, c), 1e-4 * c.F_c * dt) << "s=" << s;
+    EXPECT_NEAR(o.F_i.x, -o.F_n, 1e-30);
+  }
+  // Off: broken, nothing applied.
+  mat.locate = false;
+  ContactGeom g;
+  g.n = V3{1, 0, 0};
+  g.delta = -1.1 * c.delta_c;
+  g.v_rel = V3{-1e-3, 0, 0};
+  g.R = kR, g.m = 6.8e-13, g.jkr = c;
+  ContactHistory h;
+  h.active = 1, h.a = a_n;
+  ContactOut o;
+  EXPECT_FALSE(evaluate_contact<S>(g, mat, h, dt, o));
+  EXPECT_EQ(h.active, 0);
+}

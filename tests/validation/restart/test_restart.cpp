@@ -8,6 +8,8 @@
 // many times (small skin), so the contact history crosses the restart through rebuilds.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include "../validation_line.hpp"
 #include "restart_case.hpp"
 
@@ -188,6 +190,31 @@ TEST(Restart, UnusableCheckpointsAreRefused) {
   const std::string why = scene::restart_mismatch(other, ck);
   EXPECT_NE(why.find("particles.restitution: checkpoint has 0.5, this deck 0.6"), std::string::npos)
       << why;
+  // A checkpoint of a binary before particles.contact.locate_events and damping_velocity (no
+  // such lines in its fingerprint): named with the value that continues it as written.
+  io::State old = io::read_checkpoint(ck);
+  std::istringstream lines(old.string("meta/deck_physics"));
+  std::string phys, l;
+  while (std::getline(lines, l))
+    if (l.rfind("particles.contact.locate_events", 0) != 0 &&
+        l.rfind("particles.contact.damping_velocity", 0) != 0)
+      phys += l + "\n";
+  old.put_string("meta/deck_physics", phys);
+  io::write_checkpoint(dir / "old.h5", old);
+  const std::string why_old = scene::restart_mismatch(same, dir / "old.h5");
+  EXPECT_NE(why_old.find("particles.contact.locate_events: checkpoint has no value (written "
+                         "before the key; --set particles.contact.locate_events=false"),
+            std::string::npos)
+      << why_old;
+  EXPECT_NE(why_old.find("--set particles.contact.damping_velocity=half_step"), std::string::npos)
+      << why_old;
+  std::vector<std::string> legacy = kDemBox.sets;
+  legacy.insert(legacy.end(), {"simulation.steps=80", "particles.contact.locate_events=false",
+                               "particles.contact.damping_velocity=half_step"});
+  EXPECT_EQ(scene::restart_mismatch(
+                scene::Deck::from_file(input(kDemBox.deck), scene::full_schema(), legacy),
+                dir / "old.h5"),
+            "");
 }
 
 }  // namespace

@@ -31,6 +31,13 @@ struct ContactMaterial {
   Real xi_r_crit = 0;          ///< m, critical rolling displacement
   Real twist_cap = 2.0 / 3.0;  ///< -, c in M_T,crit = c a F_crit
   Real break_ratio = -1;       ///< δ_break/δ_c: -1 (Marshall) or -0.4807 (LAMMPS)
+  /// JKR: locate contact onset and break inside the step and correct the step's impulse for
+  /// the force jump there (`jkr_onset_force`, `jkr_break_force`); false: the plain
+  /// velocity-Verlet evaluation.
+  bool locate = false;
+  /// Normal dashpot on the predicted velocity at t^{n+1} (ContactGeom::v_damp); false: on the
+  /// half-step velocity.
+  bool predict = false;
 };
 
 /// Geometry and kinematics of one contact at this step. n points from i to the partner.
@@ -43,6 +50,11 @@ struct ContactGeom {
   Real m = 0;             ///< kg, m*
   Real r_i = 0, r_j = 0;  ///< m, branch lengths for the torques
   JkrConstants jkr;       ///< for R* (only with adhesion)
+  /// m/s, approach speed the normal dashpot uses when `predicted` (the predictor
+  /// 2v^{n+1/2} - v^n of both partners along n: the dashpot force belongs to t^{n+1}, while
+  /// v_rel is the half-step velocity); otherwise the dashpot uses v_rel·n (as LAMMPS).
+  Real v_damp = 0;
+  bool predicted = false;
 };
 
 struct ContactOut {
@@ -55,20 +67,93 @@ struct ContactOut {
   Real a = 0;     ///< m, contact radius
 };
 
+/// Contact events of the JKR law (docs/dem.md, "Contact events"). The JKR force jumps where a
+/// contact forms (δ = 0, to -8/9 F_c on the loading branch) and where it breaks (δ = δ_b, from
+/// -5/9 F_c for Marshall's rule). Velocity Verlet integrates the force over a step by the
+/// trapezoid rule, which is first-order wrong across a jump: it applies dt/2·F(δ^{n+1}) for a
+/// contact that existed only for the part (1 - s) of the step, and dt/2·F^n for one that broke
+/// after the part s. The event is located by the drift of this step (δ moves linearly with the
+/// positions), and the step's impulse is replaced by the one of the part in contact: the
+/// elastic part exactly, ∫F dt = ∫F dδ / (dδ/dt) with the closed-form work (`jkr_work_ratio`,
+/// so the energy the contact exchanges is the potential's), the dashpot by the trapezoid. The
+/// difference J is applied through this evaluation's force, F_n + J/dt, which both half kicks
+/// use (this step's second, the next one's first): velocities carry J/2 at the synchronised time
+/// and all of it from the next half step on, positions all of it.
+///
+/// Onset: the contact formed in this step when δ^{n+1} ≤ v_n dt (v_n the approach speed at the
+/// half step, with which the positions moved); otherwise (a particle placed in contact)
+/// nothing is corrected. Returns the force to use in place of F_n = F_e + F_d at δ^{n+1}.
+template <class S>
+inline Real jkr_onset_force(const ContactGeom& g, const ContactMaterial& mat, Real F_n, Real F_e,
+                            Real a, Real v_n, [[maybe_unused]] Real v_d, Real dt) {
+  const Real vdt = v_n * dt;
+  if (!(vdt > 0) || !(g.delta <= vdt)) return F_n;
+  const Real s = 1.0 - g.delta / vdt;  // part of the step before the touch
+  const JkrConstants& k = g.jkr;
+  Real J = k.F_c * k.delta_c * jkr_work_ratio(kJkrX0, a / k.a0) / v_n;  // elastic, exact in δ
+  if constexpr (S::kDamp) {
+    const Real D0 = tsuji_eta(mat.alpha, g.m, mat.E, kJkrX0 * k.a0) * v_d;
+    J += 0.5 * (1.0 - s) * dt * (D0 + (F_n - F_e));
+  }
+  // VV's share of this step from F_n is dt/2·F_n; the part in contact is J.
+  return F_n + (J - 0.5 * dt * F_n) / dt;
+}
+
+/// Break: the contact (contact radius a_prev at the previous evaluation, δ^n on the branch)
+/// reached δ_b after the part s = (δ^n - δ_b)/(δ^n - δ^{n+1}) of the step; the first half kick
+/// gave dt/2·F^n, the contact owed ∫_{t_n}^{t_b} F dt. Returns that difference over dt, or 0
+/// when the pair did not separate in this step (nothing to locate).
+template <class S>
+inline Real jkr_break_force(const ContactGeom& g, const ContactMaterial& mat, Real a_prev,
+                            Real dt) {
+  const JkrConstants& k = g.jkr;
+  if (!(a_prev > 0)) return 0;
+  const Real x_n = a_prev / k.a0;
+  const Real d_n = jkr_overlap_ratio(x_n) * k.delta_c;
+  const Real d_b = std::fmax(mat.break_ratio * k.delta_c, -k.delta_c);
+  const Real sep = d_n - g.delta;  // > 0: the overlap fell by this much in the step
+  if (!(sep > 0) || !(d_n > d_b)) return 0;
+  const Real s = std::fmin(1.0, (d_n - d_b) / sep);
+  const Real rate = -sep / dt;  // dδ/dt in this step
+  const Real a_b = jkr_contact_radius(d_b, k, a_prev);
+  const Real E_n = jkr_force(a_prev, k);
+  Real J = k.F_c * k.delta_c * jkr_work_ratio(x_n, a_b / k.a0) / rate;  // elastic, exact in δ
+  Real F_n = E_n;
+  if constexpr (S::kDamp) {
+    const Real v_d = g.predicted ? g.v_damp : dot(g.v_rel, g.n);
+    const Real D_n = tsuji_eta(mat.alpha, g.m, mat.E, a_prev) * v_d;
+    const Real D_b = tsuji_eta(mat.alpha, g.m, mat.E, a_b) * v_d;
+    J += 0.5 * s * dt * (D_n + D_b);
+    F_n += D_n;
+  }
+  return (J - 0.5 * dt * F_n) / dt;
+}
+
 /// Evaluate the contact; returns false (and leaves `out` untouched) when there is none. The
 /// JKR hysteresis (§4.3): a contact forms at δ ≥ 0 and persists until δ ≤ break_ratio·δ_c.
 template <class S>
 inline bool evaluate_contact(const ContactGeom& g, const ContactMaterial& mat, ContactHistory& h,
                              Real dt, ContactOut& out) {
   Real a, F_ne, F_c = 0;
+  [[maybe_unused]] bool onset = false;
   if constexpr (S::kJkr) {
     if (!h.active) {
       if (g.delta < 0) return false;
       h.active = 1;
       h.a = 0;
+      onset = true;
     } else if (g.delta <= mat.break_ratio * g.jkr.delta_c * (1.0 - 1e-12)) {
+      const Real a_prev = h.a;
       h = ContactHistory{};
-      return false;
+      if (!mat.locate) return false;
+      // Broken inside this step: the force it still owes (or the excess the first half kick
+      // gave), applied once; no contact remains (h is cleared, the tangential springs too).
+      const Real C = jkr_break_force<S>(g, mat, a_prev, dt);
+      if (C == 0) return false;
+      out = ContactOut{};
+      out.F_i = -C * g.n;
+      out.F_n = C;
+      return true;
     }
     a = jkr_contact_radius(g.delta, g.jkr, h.a);
     F_c = g.jkr.F_c;
@@ -85,10 +170,13 @@ inline bool evaluate_contact(const ContactGeom& g, const ContactMaterial& mat, C
   h.a = a;
   const Real v_n = dot(g.v_rel, g.n);  // approach positive
   Real eta = 0, F_n = F_ne;
+  [[maybe_unused]] const Real v_d = g.predicted ? g.v_damp : v_n;
   if constexpr (S::kDamp) {
     eta = tsuji_eta(mat.alpha, g.m, mat.E, a);
-    F_n += eta * v_n;
+    F_n += eta * v_d;
   }
+  if constexpr (S::kJkr)
+    if (onset && mat.locate) F_n = jkr_onset_force<S>(g, mat, F_n, F_ne, a, v_n, v_d, dt);
   out.F_i = -F_n * g.n;
   out.T_i = V3{};
   out.T_j = V3{};

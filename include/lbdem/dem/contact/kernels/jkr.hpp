@@ -12,6 +12,8 @@ inline const Real kCbrt6 = std::cbrt(6.0);
 inline const Real kJkrSMin = 1.0 / std::cbrt(6.0);
 /// δ/δ_c at the load-controlled pull-off point x = 2^{-2/3}: -3^{-2/3} = -0.4807 (LAMMPS break).
 inline const Real kJkrLoadPulloffRatio = -1.0 / std::cbrt(9.0);
+/// a/a0 at δ = 0 on the stable branch: (4/9)^{1/3} (F = -8/9 F_c there).
+inline const Real kJkrX0 = std::cbrt(4.0 / 9.0);
 
 struct JkrConstants {
   Real F_c = 0;      ///< N, pull-off force 3πγR
@@ -78,19 +80,23 @@ inline Real jkr_force(Real a, const JkrConstants& c) {
   return c.F_c * jkr_force_ratio(a / c.a0);
 }
 
-/// Energy dissipated by one approach-separation cycle without damping, in units of F_c δ_c:
-/// ΔE = -∫_{δ_break}^{0} F dδ along the unloading branch (physics.md §4.3, derived), with the
-/// break at x_break (6^{-2/3} for Marshall's -δ_c; 2^{-2/3} for LAMMPS' rule). Exact
-/// antiderivative of the polynomial in √x.
-inline Real jkr_cycle_energy_ratio(Real x_break) {
-  // F/Fc = 4x³ - 4x^{3/2}; dδ/δc = 6^{1/3}(4x - (2/3)x^{-1/2}) dx.
-  // product = 16x⁴ - (8/3)x^{5/2} - 16x^{5/2} + (8/3)x = 16x⁴ - (56/3)x^{5/2} + (8/3)x.
+/// Work of the elastic JKR force along the stable branch, in units of F_c δ_c:
+/// ∫_{x1}^{x2} (F/F_c) d(δ/δ_c) with x = a/a0 (physics.md §4.3, derived). F/F_c = 4x³ - 4x^{3/2},
+/// dδ/δ_c = 6^{1/3}(4x - (2/3)x^{-1/2}) dx; the product 16x⁴ - (56/3)x^{5/2} + (8/3)x has the
+/// exact antiderivative below (a polynomial in √x).
+inline Real jkr_work_ratio(Real x1, Real x2) {
   auto P = [](Real x) {
-    return 16.0 / 5.0 * std::pow(x, 5.0) - 56.0 / 3.0 * 2.0 / 7.0 * std::pow(x, 3.5) +
-           4.0 / 3.0 * x * x;
+    const Real x2_ = x * x, sx = std::sqrt(x);
+    return 16.0 / 5.0 * x2_ * x2_ * x - 16.0 / 3.0 * x2_ * x * sx + 4.0 / 3.0 * x2_;
   };
-  const Real x0 = std::cbrt(4.0 / 9.0);  // (2/3)^{2/3}: δ = 0
-  return -kCbrt6 * (P(x0) - P(x_break));
+  return kCbrt6 * (P(x2) - P(x1));
+}
+
+/// Energy dissipated by one approach-separation cycle without damping, in units of F_c δ_c:
+/// ΔE = -∫_{δ_break}^{0} F dδ along the unloading branch, with the break at x_break (6^{-2/3}
+/// for Marshall's -δ_c; 2^{-2/3} for LAMMPS' rule).
+inline Real jkr_cycle_energy_ratio(Real x_break) {
+  return -jkr_work_ratio(x_break, kJkrX0);
 }
 
 /// Elastic sticking velocity V_s = sqrt(2ΔE/m*) (physics.md §4.3: 1.368 sqrt(F_c δ_c/m*)).
