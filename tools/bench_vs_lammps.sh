@@ -7,14 +7,16 @@
 #
 # Usage: tools/bench_vs_lammps.sh [REPEATS] [SYSTEMS]
 #   REPEATS  repeats per code and system (default 3)
-#   SYSTEMS  space-separated n:phi:steps triples (default "22:0.05:2000 22:0.3:2000 46:0.05:300 46:0.3:300")
+#   SYSTEMS  space-separated n:phi:steps triples (default "22:0.05:2000 22:0.3:2000 46:0.05:300
+#            46:0.3:300 9:0.05:20000 21:0.05:2000": the last two are the paper's particle counts,
+#            729 ≈ the 2D channel's 640 and 9261 ≈ the 3D pipe's 9400, at its 3D volume fraction)
 # Env: LBDEM (path of the lbdem binary; default: build/release/lbdem), LAMMPS_INPUT, SEED.
 # Output: one line per run, then per system:
 #   ratio N=<n³> fraction=<phi> lbdem/lammps=<ratio>  (lbdem=<rate> lammps=<rate> particle-steps/s)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 repeats="${1:-3}"
-systems="${2:-22:0.05:2000 22:0.3:2000 46:0.05:300 46:0.3:300}"
+systems="${2:-22:0.05:2000 22:0.3:2000 46:0.05:300 46:0.3:300 9:0.05:20000 21:0.05:2000}"
 input="${LAMMPS_INPUT:-$here/../shared/bench/lammps/in.bench_jkr}"
 [[ -f "$input" ]] || input=/work/shared/bench/lammps/in.bench_jkr
 lbdem="${LBDEM:-$here/build/release/lbdem}"

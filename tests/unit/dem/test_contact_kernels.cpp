@@ -317,7 +317,8 @@ TEST(JkrKernel, OnsetEventGivesTheImpulseOfThePartInContact) {
     ContactHistory h;
     ContactOut o;
     ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
-    EXPECT_EQ(o.F_n, jkr_force(jkr_contact_radius(g.delta, c, 0), c));
+    const Real F = jkr_force(jkr_contact_radius(g.delta, c, 0), c);
+    EXPECT_NEAR(o.F_n, F, 1e-12 * std::fabs(F));
   }
 }
 

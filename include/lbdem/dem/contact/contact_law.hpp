@@ -84,8 +84,9 @@ struct ContactOut {
 /// half step, with which the positions moved); otherwise (a particle placed in contact)
 /// nothing is corrected. Returns the force to use in place of F_n = F_e + F_d at δ^{n+1}.
 template <class S>
-inline Real jkr_onset_force(const ContactGeom& g, const ContactMaterial& mat, Real F_n, Real F_e,
-                            Real a, Real v_n, [[maybe_unused]] Real v_d, Real dt) {
+__attribute__((noinline)) Real jkr_onset_force(const ContactGeom& g, const ContactMaterial& mat,
+                                               Real F_n, Real F_e, Real a, Real v_n,
+                                               [[maybe_unused]] Real v_d, Real dt) {
   const Real vdt = v_n * dt;
   if (!(vdt > 0) || !(g.delta <= vdt)) return F_n;
   const Real s = 1.0 - g.delta / vdt;  // part of the step before the touch
@@ -104,8 +105,8 @@ inline Real jkr_onset_force(const ContactGeom& g, const ContactMaterial& mat, Re
 /// gave dt/2·F^n, the contact owed ∫_{t_n}^{t_b} F dt. Returns that difference over dt, or 0
 /// when the pair did not separate in this step (nothing to locate).
 template <class S>
-inline Real jkr_break_force(const ContactGeom& g, const ContactMaterial& mat, Real a_prev,
-                            Real dt) {
+__attribute__((noinline)) Real jkr_break_force(const ContactGeom& g, const ContactMaterial& mat,
+                                               Real a_prev, Real dt) {
   const JkrConstants& k = g.jkr;
   if (!(a_prev > 0)) return 0;
   const Real x_n = a_prev / k.a0;
@@ -131,11 +132,16 @@ inline Real jkr_break_force(const ContactGeom& g, const ContactMaterial& mat, Re
 
 /// Evaluate the contact; returns false (and leaves `out` untouched) when there is none. The
 /// JKR hysteresis (§4.3): a contact forms at δ ≥ 0 and persists until δ ≤ break_ratio·δ_c.
+// Always inlined into the pair and wall sweeps (the event corrections above stay out of line:
+// with them inlined GCC stopped inlining this one, +40 % on a clogged channel).
 template <class S>
-inline bool evaluate_contact(const ContactGeom& g, const ContactMaterial& mat, ContactHistory& h,
-                             Real dt, ContactOut& out) {
+inline __attribute__((always_inline)) bool evaluate_contact(const ContactGeom& g,
+                                                            const ContactMaterial& mat,
+                                                            ContactHistory& h, Real dt,
+                                                            ContactOut& out) {
   Real a, F_ne, F_c = 0;
   [[maybe_unused]] bool onset = false;
+  [[maybe_unused]] Real s_jkr = 0;  // (a/a0)^{1/2}
   if constexpr (S::kJkr) {
     if (!h.active) {
       if (g.delta < 0) return false;
@@ -155,9 +161,10 @@ inline bool evaluate_contact(const ContactGeom& g, const ContactMaterial& mat, C
       out.F_n = C;
       return true;
     }
-    a = jkr_contact_radius(g.delta, g.jkr, h.a);
+    s_jkr = jkr_root_s(g.delta, g.jkr, h.a);
+    a = g.jkr.a0 * s_jkr * s_jkr;
     F_c = g.jkr.F_c;
-    F_ne = jkr_force(a, g.jkr);
+    F_ne = F_c * jkr_force_ratio_s(s_jkr);
   } else {
     if (g.delta <= 0) {
       if (h.active) h = ContactHistory{};
@@ -172,7 +179,11 @@ inline bool evaluate_contact(const ContactGeom& g, const ContactMaterial& mat, C
   Real eta = 0, F_n = F_ne;
   [[maybe_unused]] const Real v_d = g.predicted ? g.v_damp : v_n;
   if constexpr (S::kDamp) {
-    eta = tsuji_eta(mat.alpha, g.m, mat.E, a);
+    // JKR: √a = √a0·s, the square root off the path through the root (same η as tsuji_eta)
+    if constexpr (S::kJkr)
+      eta = mat.alpha * std::sqrt(g.m * 4.0 / 3.0 * mat.E * g.jkr.a0) * s_jkr;
+    else
+      eta = tsuji_eta(mat.alpha, g.m, mat.E, a);
     F_n += eta * v_d;
   }
   if constexpr (S::kJkr)
@@ -200,8 +211,7 @@ inline bool evaluate_contact(const ContactGeom& g, const ContactMaterial& mat, C
     out.F_t = norm(Ft);
   }
   if constexpr (S::kRoll) {
-    const Real x = a / g.jkr.a0;
-    const Real k_r = 4.0 * F_c * x * std::sqrt(x);
+    const Real k_r = 4.0 * F_c * s_jkr * s_jkr * s_jkr;  // 4 F_c (a/a0)^{3/2}
     V3 xr{h.xr[0], h.xr[1], h.xr[2]};
     const V3 M =
         rolling_torque(xr, g.n, rolling_velocity(g.R, g.w_rel, g.n), k_r, mat.xi_r_crit, dt);

@@ -34,6 +34,11 @@ inline JkrConstants jkr_constants(Real R, Real E, Real gamma) {
 inline Real jkr_force_ratio(Real x) {
   return 4.0 * x * x * x - 4.0 * x * std::sqrt(x);
 }
+/// The same in s = x^{1/2}: 4s³(s³ - 1) (no square root).
+inline Real jkr_force_ratio_s(Real s) {
+  const Real s3 = s * s * s;
+  return 4.0 * s3 * (s3 - 1.0);
+}
 /// δ/δ_c = 6^{1/3}[2x² - (4/3)x^{1/2}].
 inline Real jkr_overlap_ratio(Real x) {
   return kCbrt6 * (2.0 * x * x - 4.0 / 3.0 * std::sqrt(x));
@@ -53,7 +58,10 @@ inline Real jkr_s_from_D(Real D, Real s_guess) {
     if (dg <= 0) break;
     const Real ds = g / dg;
     s -= ds;
-    if (std::fabs(ds) <= 1e-14 * s) return s;
+    // Converged when this correction was tiny, or when the next one will be: Newton's next
+    // correction is (g''/2g')·ds² = 12s²ds²/g' (g'' = 24s²), below 1e-14 s (one division less
+    // per warm-started contact; near the double root g' → 0 and the test waits as before).
+    if (std::fabs(ds) <= 1e-14 * s || 12.0 * s * s * ds * ds <= 1e-14 * s * dg) return s;
   }
   if (s < kJkrSMin) s = kJkrSMin;
   // Bisection fallback (double root near D = -6^{-1/3}).
@@ -67,11 +75,16 @@ inline Real jkr_s_from_D(Real D, Real s_guess) {
   return hi;
 }
 
-/// Contact radius a(δ) on the stable branch; requires δ ≥ -δ_c. a_guess ≤ 0: no warm start.
-inline Real jkr_contact_radius(Real delta, const JkrConstants& c, Real a_guess) {
+/// s = (a/a0)^{1/2} on the stable branch for overlap δ ≥ -δ_c; a_guess ≤ 0: no warm start.
+inline Real jkr_root_s(Real delta, const JkrConstants& c, Real a_guess) {
   const Real D = delta / (kCbrt6 * c.delta_c);
   const Real s_guess = a_guess > 0 ? std::sqrt(a_guess / c.a0) : 0.0;
-  const Real s = jkr_s_from_D(D, s_guess);
+  return jkr_s_from_D(D, s_guess);
+}
+
+/// Contact radius a(δ) on the stable branch; requires δ ≥ -δ_c. a_guess ≤ 0: no warm start.
+inline Real jkr_contact_radius(Real delta, const JkrConstants& c, Real a_guess) {
+  const Real s = jkr_root_s(delta, c, a_guess);
   return c.a0 * s * s;
 }
 
