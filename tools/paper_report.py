@@ -623,6 +623,14 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
   the full-length runs' continuations ran with multi-rate sub-steps
   (`particles.time_step.multirate`, docs/dem.md: the same answers to 10⁻⁹ d) at a load of 2–4.
   Compare wall times only within one group.
+- **Contact integration.** Every run of this page was made before the JKR contact events were
+  located inside the step and before the dashpot used the predicted velocity (both are now the
+  default: `particles.contact.locate_events`, `particles.contact.damping_velocity`,
+  docs/dem.md "Contact events"). At the automatic step those runs' head-on restitution is off
+  the converged value by up to 0.06 just above the sticking speed and by up to 0.03 with the
+  Tsuji dashpot; today's binary is within 0.006. Rerun a case to see the change; its
+  checkpoints continue as written with `--set particles.contact.locate_events=false --set
+  particles.contact.damping_velocity=half_step`.
 - **DEM step.** lbdem's automatic step (8.1·10⁻⁸ s at E* = 6.5 MPa, set by the Rayleigh
   criterion). Table 1's steps read as U·Δt/H give ≈ 10⁻⁷ s for every case (physics.md §1.6).
 - **End times.** t_2D = Ut/H = 116/155/235 (≈ 10 s for every case), t_3D = Ut/(2R) = 50

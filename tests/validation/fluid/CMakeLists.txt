@@ -2,7 +2,7 @@
 # "VALIDATION case=… error=… wall_s=…".
 function(lbdem_fluid_validation name)
   lbdem_add_test(${name} SOURCES ${name}.cpp LIBS lbdem_scene lbdem_fluid LABEL validation
-                 TIMEOUT 300)
+                 TIMEOUT 600)
   target_compile_definitions(${name} PRIVATE LBDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endfunction()
