@@ -406,9 +406,12 @@ def full_length_findings(fq, refs):
          "The quick decks (E*/100) run towards the paper's full length (t_2D = 116 for A.4, 235 "
          "for C.4), N̄_tot normalised by the quick reference's steady count. A run marked "
          "*interrupted* stopped at the time shown (SIGTERM: a checkpoint from which "
-         "`lbdem run DECK --restart` continues); the runs were restarted once from their "
-         "checkpoints with the multi-rate binary (`particles.time_step.multirate`, same physics "
-         "to 10⁻⁹ d: docs/dem.md).\n",
+         "`lbdem run DECK --restart` continues). Both runs started with the single-rate binary and "
+         "were continued from their checkpoints with the multi-rate one "
+         "(`particles.time_step.multirate`, same physics to 10⁻⁹ d: docs/dem.md); C.4 was "
+         "stopped and continued once more at t = 2.08 s, with the same binary (a bitwise "
+         "continuation). On one core at a load of 2–4, A.4 took about 2.4 h and C.4 about "
+         "4 h in all.\n",
          "| case | status | t_2D reached | N̄_tot (t_2D ≥ 10) | N̄_tot (end) | wall-attached share "
          "(end) | frozen (end) | clogged from t_2D (≥ 95 % wall-attached) | injection delays | "
          "mean crossing size x/W = 6 |", "|---|---|---|---|---|---|---|---|---|---|"]
