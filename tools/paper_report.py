@@ -409,8 +409,8 @@ def full_length_findings(fq, refs):
          "`lbdem run DECK --restart` continues). Both runs started with the single-rate binary and "
          "were continued from their checkpoints with the multi-rate one "
          "(`particles.time_step.multirate`, same physics to 10⁻⁹ d: docs/dem.md); C.4 was "
-         "stopped and continued once more at t = 2.08 s, with the same binary (a bitwise "
-         "continuation). On one core at a load of 2–4, A.4 took 1.8 h and C.4 3.3 h of wall time "
+         "stopped and continued once more at t = 2.08 s, with a later build of the same physics "
+         "(32a957c). On one core at a load of 2–4, A.4 took 1.8 h and C.4 3.3 h of wall time "
          "in all (run.json sums the segments).\n",
          "| case | status | t_2D reached | N̄_tot (t_2D ≥ 10) | N̄_tot (end) | wall-attached share "
          "(end) | frozen (end) | clogged from t_2D (≥ 95 % wall-attached) | injection delays | "
