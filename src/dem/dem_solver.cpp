@@ -569,7 +569,6 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
       g.r_j = rj;
       g.jkr = c.jkr;
       if (mat.predict) {
-        g.predicted = true;
         g.v_damp =
             dot(V3{2 * VX[i] - V0X[i] - 2 * VX[j] + V0X[j], 2 * VY[i] - V0Y[i] - 2 * VY[j] + V0Y[j],
                    2 * VZ[i] - V0Z[i] - 2 * VZ[j] + V0Z[j]},
@@ -667,7 +666,6 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
           cg.r_j = 0;
           if constexpr (SW::kJkr) cg.jkr = contact::jkr_constants(wg.R_eff, wm.E, wm.gamma);
           if (wm.predict) {
-            cg.predicted = true;
             cg.v_damp = dot(
                 V3{2 * P.vx[i] - P.v0x[i], 2 * P.vy[i] - P.v0y[i], 2 * P.vz[i] - P.v0z[i]}, wg.n);
           }

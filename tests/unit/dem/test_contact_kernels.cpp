@@ -267,6 +267,16 @@ Real jkr_impulse_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
   }
   return q * (d1 - d0) / n / v;
 }
+
+/// Head-on contact along x at overlap `delta`, approach speed v (negative: separating).
+ContactGeom head_on(const JkrConstants& c, Real delta, Real v) {
+  ContactGeom g;
+  g.n = V3{1, 0, 0};
+  g.delta = delta;
+  g.v_rel = V3{v, 0, 0};
+  g.R = kR, g.m = 6.8e-13, g.jkr = c;
+  return g;
+}
 }  // namespace
 
 TEST(JkrKernel, WorkRatioIsTheForceIntegral) {
@@ -292,11 +302,7 @@ TEST(JkrKernel, OnsetEventGivesTheImpulseOfThePartInContact) {
   ContactMaterial mat;
   mat.E = kE, mat.gamma = kGamma, mat.locate = true;
   for (Real s : {0.0, 0.3, 0.9}) {
-    ContactGeom g;
-    g.n = V3{1, 0, 0};
-    g.delta = (1 - s) * v * dt;
-    g.v_rel = V3{v, 0, 0};
-    g.R = kR, g.m = 6.8e-13, g.jkr = c;
+    const ContactGeom g = head_on(c, (1 - s) * v * dt, v);
     ContactHistory h;
     ContactOut o;
     ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
@@ -309,11 +315,7 @@ TEST(JkrKernel, OnsetEventGivesTheImpulseOfThePartInContact) {
   // Off: the plain evaluation; a particle placed in contact (δ > v dt): nothing corrected.
   for (bool locate : {false, true}) {
     mat.locate = locate;
-    ContactGeom g;
-    g.n = V3{1, 0, 0};
-    g.delta = locate ? 2 * v * dt : 0.5 * v * dt;
-    g.v_rel = V3{v, 0, 0};
-    g.R = kR, g.m = 6.8e-13, g.jkr = c;
+    const ContactGeom g = head_on(c, locate ? 2 * v * dt : 0.5 * v * dt, v);
     ContactHistory h;
     ContactOut o;
     ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
@@ -334,11 +336,7 @@ TEST(JkrKernel, BreakEventOwesTheImpulseUpToTheBreak) {
   const Real a_n = jkr_contact_radius(d_n, c, 0);
   for (Real s : {0.2, 0.7}) {
     const Real sep = (d_n + c.delta_c) / s;  // the overlap falls by this in the step
-    ContactGeom g;
-    g.n = V3{1, 0, 0};
-    g.delta = d_n - sep;
-    g.v_rel = V3{-sep / dt, 0, 0};
-    g.R = kR, g.m = 6.8e-13, g.jkr = c;
+    const ContactGeom g = head_on(c, d_n - sep, -sep / dt);
     ContactHistory h;
     h.active = 1, h.a = a_n;
     ContactOut o;
@@ -350,11 +348,7 @@ TEST(JkrKernel, BreakEventOwesTheImpulseUpToTheBreak) {
   }
   // Off: broken, nothing applied.
   mat.locate = false;
-  ContactGeom g;
-  g.n = V3{1, 0, 0};
-  g.delta = -1.1 * c.delta_c;
-  g.v_rel = V3{-1e-3, 0, 0};
-  g.R = kR, g.m = 6.8e-13, g.jkr = c;
+  const ContactGeom g = head_on(c, -1.1 * c.delta_c, -1e-3);
   ContactHistory h;
   h.active = 1, h.a = a_n;
   ContactOut o;

@@ -50,11 +50,10 @@ struct ContactGeom {
   Real m = 0;             ///< kg, m*
   Real r_i = 0, r_j = 0;  ///< m, branch lengths for the torques
   JkrConstants jkr;       ///< for R* (only with adhesion)
-  /// m/s, approach speed the normal dashpot uses when `predicted` (the predictor
-  /// 2v^{n+1/2} - v^n of both partners along n: the dashpot force belongs to t^{n+1}, while
-  /// v_rel is the half-step velocity); otherwise the dashpot uses v_rel·n (as LAMMPS).
+  /// m/s, approach speed the normal dashpot uses when the material's `predict` is set (the
+  /// predictor 2v^{n+1/2} - v^n of both partners along n: the dashpot force belongs to
+  /// t^{n+1}, while v_rel is the half-step velocity); otherwise it uses v_rel·n (as LAMMPS).
   Real v_damp = 0;
-  bool predicted = false;
 };
 
 struct ContactOut {
@@ -121,7 +120,7 @@ __attribute__((noinline)) Real jkr_break_force(const ContactGeom& g, const Conta
   Real J = k.F_c * k.delta_c * jkr_work_ratio(x_n, a_b / k.a0) / rate;  // elastic, exact in δ
   Real F_n = E_n;
   if constexpr (S::kDamp) {
-    const Real v_d = g.predicted ? g.v_damp : dot(g.v_rel, g.n);
+    const Real v_d = mat.predict ? g.v_damp : dot(g.v_rel, g.n);
     const Real D_n = tsuji_eta(mat.alpha, g.m, mat.E, a_prev) * v_d;
     const Real D_b = tsuji_eta(mat.alpha, g.m, mat.E, a_b) * v_d;
     J += 0.5 * s * dt * (D_n + D_b);
@@ -177,7 +176,7 @@ inline __attribute__((always_inline)) bool evaluate_contact(const ContactGeom& g
   h.a = a;
   const Real v_n = dot(g.v_rel, g.n);  // approach positive
   Real eta = 0, F_n = F_ne;
-  [[maybe_unused]] const Real v_d = g.predicted ? g.v_damp : v_n;
+  [[maybe_unused]] const Real v_d = mat.predict ? g.v_damp : v_n;
   if constexpr (S::kDamp) {
     // JKR: √a = √a0·s, the square root off the path through the root (same η as tsuji_eta)
     if constexpr (S::kJkr)
