@@ -251,9 +251,11 @@ void DemSolver::kick_drift(Real& maxd2, const std::int32_t* act, std::size_t na)
   // First half kick + drift (physics.md §4.2). Frozen particles have v = ω = 0 and driven ones
   // keep their velocity: the kick is multiplied by 0 for both (branch-free). In 2D, F_z and
   // T_x, T_y are zero (particle_sweep), so v_z = ω_x = ω_y = 0 stay exact.
-#pragma omp for schedule(static) reduction(max : maxd2)
-  for (std::size_t q = 0; q < na; ++q) {
-    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
+  // One body, two loops: the contiguous one (act == nullptr, every step of the single-rate
+  // solver) without the index indirection, so that the compiler vectorises it; the same
+  // arithmetic per particle either way. The reduction variable is passed in (each thread's
+  // private copy, not the captured shared one).
+  const auto body = [&](std::size_t i, Real & m2) __attribute__((always_inline)) {
     const Real mk = (fl[i] & (kFrozen | kDriven)) ? 0.0 : 1.0;
     const Real hm = mk * (half * im[i]), hI = mk * (half * iI[i]);
     v0x[i] = vx[i], v0y[i] = vy[i], v0z[i] = vz[i];
@@ -267,8 +269,15 @@ void DemSolver::kick_drift(Real& maxd2, const std::int32_t* act, std::size_t na)
     y[i] += dt * vy[i];
     z[i] += dt * vz[i];
     const Real dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
-    maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
+    m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
     pr[i] = PosR{x[i], y[i], z[i], rr[i]};
+  };
+  if (act) {
+#pragma omp for schedule(static) reduction(max : maxd2)
+    for (std::size_t q = 0; q < na; ++q) body(static_cast<std::size_t>(act[q]), maxd2);
+  } else {
+#pragma omp for simd schedule(static) reduction(max : maxd2)
+    for (std::size_t i = 0; i < na; ++i) body(i, maxd2);
   }
 }
 
@@ -529,11 +538,8 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
   const Real* __restrict WX = P.wx.data();
   const Real* __restrict WY = P.wy.data();
   const Real* __restrict WZ = P.wz.data();
-  // Orphaned, in the team of step() or compute_forces; its barrier orders it before the gather.
-#pragma omp for schedule(static)
-  for (std::size_t q = 0; q < na; ++q) {
-    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
-    if (first[i] == first[i + 1]) continue;  // no pairs: particle_sweep starts from zero
+  const auto sweep = [&](std::size_t i) __attribute__((always_inline)) {
+    if (first[i] == first[i + 1]) return;  // no pairs: particle_sweep starts from zero
     V3 Fo{}, To{};
     const PosR pi_ = PR[i];
     const Real xi = pi_.x, yi = pi_.y, zi = pi_.z, ri = pi_.r;
@@ -591,7 +597,16 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
     }
     P.fx[i] = Fo.x, P.fy[i] = Fo.y, P.fz[i] = Fo.z;
     P.tx[i] = To.x, P.ty[i] = To.y, P.tz[i] = To.z;
-  }
+  };
+  // Orphaned, in the team of step() or compute_forces; its barrier orders it before the gather.
+  // Dynamic chunks: the contacts of an aggregated system sit among a few slots, and the two
+  // threads of a shared machine do not run at the same speed; with a static split one waited at
+  // the barrier (9^3 at solid fraction 0.3, 2 threads: 23 % of the samples in libgomp, per-thread
+  // sweep times 1.73 s against 0.97 s in one run). Any split gives the same bits: each first
+  // particle's sum is taken in its own pair order.
+  const std::size_t chunk = detail::sweep_chunk(na);
+#pragma omp for schedule(dynamic, chunk)
+  for (std::size_t q = 0; q < na; ++q) sweep(act ? static_cast<std::size_t>(act[q]) : q);
 }
 
 template <class SW, bool kWalls>
