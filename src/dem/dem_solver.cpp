@@ -538,8 +538,11 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
   const Real* __restrict WX = P.wx.data();
   const Real* __restrict WY = P.wy.data();
   const Real* __restrict WZ = P.wz.data();
-  const auto sweep = [&](std::size_t i) __attribute__((always_inline)) {
-    if (first[i] == first[i + 1]) return;  // no pairs: particle_sweep starts from zero
+  // Orphaned, in the team of step() or compute_forces; its barrier orders it before the gather.
+#pragma omp for schedule(static)
+  for (std::size_t q = 0; q < na; ++q) {
+    const std::size_t i = act ? static_cast<std::size_t>(act[q]) : q;
+    if (first[i] == first[i + 1]) continue;  // no pairs: particle_sweep starts from zero
     V3 Fo{}, To{};
     const PosR pi_ = PR[i];
     const Real xi = pi_.x, yi = pi_.y, zi = pi_.z, ri = pi_.r;
@@ -597,16 +600,7 @@ void DemSolver::pair_sweep(const std::int32_t* act, std::size_t na) {
     }
     P.fx[i] = Fo.x, P.fy[i] = Fo.y, P.fz[i] = Fo.z;
     P.tx[i] = To.x, P.ty[i] = To.y, P.tz[i] = To.z;
-  };
-  // Orphaned, in the team of step() or compute_forces; its barrier orders it before the gather.
-  // Dynamic chunks: the contacts of an aggregated system sit among a few slots, and the two
-  // threads of a shared machine do not run at the same speed; with a static split one waited at
-  // the barrier (9^3 at solid fraction 0.3, 2 threads: 23 % of the samples in libgomp, per-thread
-  // sweep times 1.73 s against 0.97 s in one run). Any split gives the same bits: each first
-  // particle's sum is taken in its own pair order.
-  const std::size_t chunk = detail::sweep_chunk(na);
-#pragma omp for schedule(dynamic, chunk)
-  for (std::size_t q = 0; q < na; ++q) sweep(act ? static_cast<std::size_t>(act[q]) : q);
+  }
 }
 
 template <class SW, bool kWalls>

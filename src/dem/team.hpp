@@ -1,11 +1,7 @@
 // Internal helpers of the solver's translation units (dem_solver.cpp, multirate.cpp): how the
 // DEM opens its thread team, and the clock of its phase timers.
 #pragma once
-#include <omp.h>
-
-#include <algorithm>
 #include <chrono>
-#include <cstddef>
 
 namespace lbdem::dem::detail {
 
@@ -27,15 +23,6 @@ inline void run_team(int team, F&& f) {
   } else {
     f();
   }
-}
-
-/// Chunk of the pair sweep's `schedule(dynamic, …)` over n particles in the calling team: about
-/// 16 chunks per thread, at least 64 particles each (one atomic increment per chunk; with fewer
-/// particles per chunk the threads wrote the same cache lines of the per-pair and per-particle
-/// arrays at the chunk boundaries and lost more than the balance gained).
-inline std::size_t sweep_chunk(std::size_t n) {
-  const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-  return std::max<std::size_t>(64, n / (16 * nt));
 }
 
 }  // namespace lbdem::dem::detail
