@@ -60,6 +60,7 @@ struct Config {
   bool stress = true, buoyancy = false, hold = false, explicit_exchange = false;
   double eps_min = 0.3;
   bool self_correction = false;
+  bool drag_per_fluid_step = false;  ///< coupling.drag_update = "fluid_step"
   double mobility_factor = 0.02994;
   std::string reference = "none";
   bool start_with_fluid = false;
@@ -150,11 +151,16 @@ class CouplingModule final : public scene::Module {
   static constexpr double kDragTolerance = 1e-6;
   std::vector<Cached>& cache() { return cache_; }
   /// K_p for a particle of diameter d at `slip`, from its cached entry (re-evaluated when the
-  /// slip leaves the band where K changes by less than kDragTolerance).
+  /// slip leaves the band where K changes by less than kDragTolerance; with drag_update =
+  /// "fluid_step" the first evaluation of the fluid step is held: an infinite band).
   double cached_K(Cached& c, double d, double slip) const {
     if (c.K >= 0 && std::abs(slip - c.s_ref) <= c.band) return c.K;
     c.K = closure_K(d, c.eps, slip, c.M);
     c.s_ref = slip;
+    if (c_.drag_per_fluid_step) {  // held until the cache is refreshed (next fluid step)
+      c.band = std::numeric_limits<double>::infinity();
+      return c.K;
+    }
     const double h = std::max(
         1e-3 * slip, 1e-9 * (std::abs(c.u[0]) + std::abs(c.u[1]) + std::abs(c.u[2])) + 1e-300);
     const double dK = std::abs(closure_K(d, c.eps, slip + h, c.M) - c.K) / h;
@@ -291,6 +297,7 @@ void CouplingModule::read(const scene::Deck& d) {
   const std::string sc = d.string("coupling.self_correction");
   c_.self_correction = sc == "on" || (sc == "auto" && c_.two_way && geom_.dimension == 3);
   c_.mobility_factor = d.real("coupling.self_mobility_factor");
+  c_.drag_per_fluid_step = d.string("coupling.drag_update") == "fluid_step";
   c_.reference = d.string("coupling.reference");
   c_.start_with_fluid = d.string("coupling.initial_velocity") == "fluid";
   if (c_.reference == "fixed_bed" &&

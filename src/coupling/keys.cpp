@@ -44,6 +44,15 @@ void declare_keys(scene::Schema& s) {
   s.string("coupling.drag", "drag closure (physics.md §5.4, model-A convention)")
       .fallback(std::string("stokes"))
       .choices({"stokes", "schiller_naumann", "di_felice", "beetstra", "tenneti"});
+  s.string("coupling.drag_update",
+           "when a particle's drag coefficient K_p is evaluated from its slip (closures that "
+           "depend on Re_p): sub_step (at every DEM sub-step, again whenever K_p would change "
+           "by more than 1e-6 relative) or fluid_step (once per fluid step, at the slip of the "
+           "particle's first sub-step, then held for the fluid step as CFDEM holds its drag "
+           "over a coupling interval; the drag kick stays implicit in v). fluid_step lets "
+           "multi-rate windows open with such closures (docs/coupling.md, \"Drag update\")")
+      .fallback(std::string("sub_step"))
+      .choices({"sub_step", "fluid_step"});
   s.boolean("coupling.stress_forces",
             "pressure-gradient and viscous-stress forces V_p ∇·σ on the particles (model A); "
             "zero with fluid_field = analytic (developed flow: ∇·σ + ρ_f G = 0)")

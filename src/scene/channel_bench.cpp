@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 
@@ -304,6 +305,13 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
 }
 
 }  // namespace
+
+std::string channel_bench_deck(const std::string& scene, long steps) {
+  if (scene == "channel2d") return channel2d_deck(steps);
+  if (scene == "pipe3d") return pipe3d_deck(steps);
+  throw std::invalid_argument("channel_bench_deck: no scene \"" + scene +
+                              "\" (channel2d or pipe3d)");
+}
 
 int run_channel_bench(const BenchOptions& o) {
   // Slices: 2D 2000 fluid steps (5 ms, 62 000 DEM steps), 3D 20 fluid steps (0.1 ms, 1240 DEM

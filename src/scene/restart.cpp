@@ -27,6 +27,7 @@ bool restart_may_change(const std::string& key) {
 const char* legacy_value(const std::string& key) {
   if (key == "particles.contact.locate_events") return "false";
   if (key == "particles.contact.damping_velocity") return "\"half_step\"";
+  if (key == "coupling.drag_update") return "\"sub_step\"";
   return nullptr;
 }
 

@@ -30,6 +30,10 @@ int run_coupled_bench(const BenchOptions& options);
 /// and 3D pipe through the production loop.
 int run_channel_bench(const BenchOptions& options);
 
+/// The deck of one of that bench's scenes ("channel2d" or "pipe3d") for `steps` loop steps
+/// (TOML text; tests run it with their own overrides). Throws std::invalid_argument otherwise.
+std::string channel_bench_deck(const std::string& scene, long steps);
+
 /// Every module lbdem knows, compiled in or not, in the order they are built.
 const std::vector<ModuleEntry>& module_registry();
 
