@@ -562,15 +562,23 @@ class SolverImpl final : public Solver {
     u.assign(3 * nbox, 0.0);
     const double G[3] = {s_.G[0], s_.G[1], s_.G[2]};
     const Aux aux = aux_fields();
+    // Row by row (x fastest, as the box index): the node index of a row is its first node's
+    // plus i, with no integer division per node (perf of the two-way pipe: three divisions per
+    // node made this pass cost more than the collide-and-stream sweep).
+    const Index rows = Index(ny_) * nz_;
 #pragma omp parallel for schedule(static)
-    for (Index bi = 0; bi < nbox; ++bi) {
-      if (!fluid_[bi]) continue;
-      const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
-      const Index n = node(i, j, k);
-      double f[Q], a[3], drho;
-      for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + n - off_[q]]);
-      const PorousCell<double> p = load_cell<kF, double>(aux, int(bi));
-      cell_velocity<L, kF>(f, G, p, drho, rho[bi], &u[3 * bi], a);
+    for (Index r = 0; r < rows; ++r) {
+      const int j = int(r % ny_), k = int(r / ny_);
+      const Index b0 = r * nx_, n0 = node(0, j, k);
+      for (int i = 0; i < nx_; ++i) {
+        const Index bi = b0 + i;
+        if (!fluid_[bi]) continue;
+        const Index n = n0 + i;
+        double f[Q], a[3], drho;
+        for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + n - off_[q]]);
+        const PorousCell<double> p = load_cell<kF, double>(aux, int(bi));
+        cell_velocity<L, kF>(f, G, p, drho, rho[bi], &u[3 * bi], a);
+      }
     }
     // open-end nodes: their own post-collision moments (Σ c f* = ρu + ρG/2)
     for (const auto* list : {&inlet_, &outlet_})
