@@ -2,7 +2,7 @@
 """Run the benchmarks and refresh the generated tables in docs/performance.md.
 
     /usr/bin/python3 tools/performance_report.py [--lbdem build/release/lbdem]
-        [--only fluid|dem|lammps|coupled|channel|smalldem|multirate ...] [--repeats 3]
+        [--only fluid|dem|lammps|coupled|channel|smalldem|multirate|dragupdate ...] [--repeats 3]
         [--baseline OLD_LBDEM]   (smalldem: the same bench with a binary built before a change)
 
 Each table sits between `<!-- BEGIN name -->` and `<!-- END name -->` markers in
@@ -120,6 +120,23 @@ def multirate_table(rows):
                      f"{full_s} | {sp:.2f} | {pct('multirate_free_fraction')} | "
                      f"{pct('contacts_share')} | {pct('integration_share')} | "
                      f"{pct('coupling_share')} |")
+    return "\n".join(lines)
+
+
+def dragupdate_table(rows):
+    lines = ["| coupling.drag_update | threads | µs per DEM step | full case | speed-up | "
+             "free flights | fluid | contacts | drag + coupling | integration |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    base = {r["threads"]: r["us_per_dem_step"] for r in rows if r["update"] == "sub_step"}
+    for r in rows:
+        full = r["full_case_wall_s"]
+        full_s = f"{full / 3600:.1f} h" if full >= 3600 else f"{full / 60:.1f} min"
+        pct = lambda k: f"{100 * r.get(k, 0):.0f} %"
+        sp = base.get(r["threads"], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
+        lines.append(f"| `{r['update']}` | {r['threads']} | {r['us_per_dem_step']:.1f} | "
+                     f"{full_s} | {sp:.2f} | {pct('multirate_free_fraction')} | "
+                     f"{pct('fluid_share')} | {pct('contacts_share')} | "
+                     f"{pct('coupling_share')} | {pct('integration_share')} |")
     return "\n".join(lines)
 
 
@@ -292,6 +309,39 @@ def main():
                              "`lbdem bench channel --json --threads 1` [`--set "
                              "particles.time_step.multirate=false`], builds alternating, median "
                              f"of {args.repeats} runs{load}:\n\n" + multirate_table(rows))
+    if "dragupdate" in args.only:
+        # The 3D pipe with K_p per sub-step (default) and held per fluid step (multi-rate
+        # windows open): same binary, the deck switch, alternating; pipe3d rows only.
+        if args.from_raw:
+            runs = bench(args.lbdem, "dragupdate", args.repeats, True)
+        else:
+            loads = [load_average()]
+            runs = []
+            for _ in range(args.repeats):
+                run = []
+                for update in ("sub_step", "fluid_step"):
+                    p = subprocess.run([str(args.lbdem), "bench", "channel", "--json",
+                                        "--threads", "1", "2", "--set",
+                                        f"coupling.drag_update={update}"],
+                                       capture_output=True, text=True, check=True)
+                    for l in p.stdout.splitlines():
+                        if l.startswith("{"):
+                            r = json.loads(l)
+                            if r["scene"] == "pipe3d":
+                                r["update"] = update
+                                run.append(r)
+                runs.append(run)
+            loads.append(load_average())
+        save_runs(raw, "dragupdate", runs, None if args.from_raw else loads)
+        rows = median_rows(runs, lambda r: (r["update"], r["threads"]),
+                           ["us_per_dem_step", "full_case_wall_s", "fluid_share",
+                            "contacts_share", "coupling_share", "integration_share",
+                            "multirate_free_fraction"])
+        load = load_note(runs)
+        text = replace_block(text, "dragupdate-bench",
+                             "`lbdem bench channel --json --threads 1 2 --set "
+                             "coupling.drag_update=…`, pipe3d, alternating, median of "
+                             f"{args.repeats} runs{load}:\n\n" + dragupdate_table(rows))
     if "smalldem" in args.only:
         env = {"LBDEM_BENCH_DEM_SIZES": "8,9", "LBDEM_BENCH_DEM_FRACTIONS": "0.3",
                "LBDEM_BENCH_DEM_STEPS": "2000"}
