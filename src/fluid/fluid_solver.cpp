@@ -562,23 +562,46 @@ class SolverImpl final : public Solver {
     u.assign(3 * nbox, 0.0);
     const double G[3] = {s_.G[0], s_.G[1], s_.G[2]};
     const Aux aux = aux_fields();
-    // Row by row (x fastest, as the box index): the node index of a row is its first node's
-    // plus i, with no integer division per node (perf of the two-way pipe: three divisions per
-    // node made this pass cost more than the collide-and-stream sweep).
+    // Row by row (x fastest, as the box index), W cells at a time with the sweep's SIMD cell
+    // kernel (cell_velocity on VecD), then a scalar tail: no integer division per node (perf of
+    // the two-way pipe: three per node made this pass cost more than the collide-and-stream
+    // sweep). Solid nodes of a row are computed with the rest and not stored (rho = 1, u = 0
+    // there); each lane does the scalar arithmetic, so the values are those of one cell at a time.
     const Index rows = Index(ny_) * nz_;
 #pragma omp parallel for schedule(static)
     for (Index r = 0; r < rows; ++r) {
       const int j = int(r % ny_), k = int(r / ny_);
       const Index b0 = r * nx_, n0 = node(0, j, k);
-      for (int i = 0; i < nx_; ++i) {
-        const Index bi = b0 + i;
-        if (!fluid_[bi]) continue;
-        const Index n = n0 + i;
-        double f[Q], a[3], drho;
-        for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + n - off_[q]]);
-        const PorousCell<double> p = load_cell<kF, double>(aux, int(bi));
-        cell_velocity<L, kF>(f, G, p, drho, rho[bi], &u[3 * bi], a);
-      }
+      const T* src[Q];
+      for (int q = 0; q < Q; ++q) src[q] = a_ + q * stride_ + n0 - off_[q];
+      const Aux ax = aux.at(b0);
+      const std::uint8_t* fl = fluid_.data() + b0;
+      double* rr = rho.data() + b0;
+      double* uu = u.data() + 3 * b0;
+      const auto group = [&]<class V>(int x) __attribute__((always_inline)) {
+        V f[Q], drho, rh, uv[3], acc[3];
+        static_for<Q>([&](auto ic) {
+          constexpr int q = decltype(ic)::value;
+          f[q] = simd::load<V>(src[q] + x);
+        });
+        const PorousCell<V> p = load_cell<kF, V>(ax, x);
+        cell_velocity<L, kF>(f, G, p, drho, rh, uv, acc);
+        constexpr int lanes = std::is_same_v<V, double> ? 1 : simd::kWidth;
+        for (int l = 0; l < lanes; ++l) {
+          if (!fl[x + l]) continue;
+          const auto lane = [l](V v) {
+            if constexpr (std::is_same_v<V, double>)
+              return (void)l, v;
+            else
+              return double(v[l]);
+          };
+          rr[x + l] = lane(rh);
+          for (int c = 0; c < 3; ++c) uu[3 * (x + l) + c] = lane(uv[c]);
+        }
+      };
+      int x = 0;
+      for (; x + simd::kWidth <= nx_; x += simd::kWidth) group.template operator()<simd::VecD>(x);
+      for (; x < nx_; ++x) group.template operator()<double>(x);
     }
     // open-end nodes: their own post-collision moments (Σ c f* = ρu + ρG/2)
     for (const auto* list : {&inlet_, &outlet_})
