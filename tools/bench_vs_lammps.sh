@@ -10,7 +10,9 @@
 #   SYSTEMS  space-separated n:phi:steps triples (default "22:0.05:2000 22:0.3:2000 46:0.05:300
 #            46:0.3:300 9:0.05:20000 21:0.05:2000": the last two are the paper's particle counts,
 #            729 ≈ the 2D channel's 640 and 9261 ≈ the 3D pipe's 9400, at its 3D volume fraction)
-# Env: LBDEM (path of the lbdem binary; default: build/release/lbdem), LAMMPS_INPUT, SEED.
+# Env: LBDEM (path of the lbdem binary; default: build/release/lbdem), LAMMPS_INPUT, SEED,
+#   LBDEM_PROC_BIND (OMP_PROC_BIND for lbdem, default true: mpirun binds LAMMPS' two ranks to
+#   one core each, `mpirun --report-bindings`, so lbdem's two threads are pinned the same way).
 # Output: one line per run, then per system:
 #   ratio N=<n³> fraction=<phi> lbdem/lammps=<ratio>  (lbdem=<rate> lammps=<rate> particle-steps/s)
 set -euo pipefail
@@ -46,7 +48,7 @@ for sys in $systems; do
     lrates+=("$rate")
     # lbdem: the same system through `lbdem bench dem` (2 OpenMP threads).
     line=$(LBDEM_BENCH_DEM_SIZES="$n" LBDEM_BENCH_DEM_FRACTIONS="$phi" LBDEM_BENCH_DEM_STEPS="$steps" \
-      OMP_NUM_THREADS=2 "$lbdem" bench dem --json --threads 2 | grep '"bench": "dem"' | tail -1)
+      OMP_NUM_THREADS=2 OMP_PROC_BIND="${LBDEM_PROC_BIND:-true}" "$lbdem" bench dem --json --threads 2 | grep '"bench": "dem"' | tail -1)
     rate=$(sed -E 's/.*"particle_steps_per_s": ([0-9.eE+-]+).*/\1/' <<<"$line")
     echo "lbdem  N=$N fraction=$phi steps=$steps $line"
     brates+=("$rate")
