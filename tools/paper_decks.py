@@ -13,7 +13,9 @@ assumptions are stated in each deck's header and in docs/paper-comparison.md:
 - one-way cases: the analytic developed profile (the paper's assumption), the freeze wall,
   no tangential, rolling or twisting resistance (the paper's Eqs. 1-2 are "decoupled");
   two-way cases: the LBM fluid, adhesive JKR walls (no freeze), Mindlin sliding and
-  Dominik-Tielens rolling (LIGGGHTS, the paper's §2.2);
+  Dominik-Tielens rolling (LIGGGHTS, the paper's §2.2), with the drag coefficient held for each
+  fluid step (coupling.drag_update = "fluid_step": CFDEM holds its drag over a coupling
+  interval, the paper's §2.2; docs/coupling.md "Drag update");
 - the DEM step is lbdem's automatic step (≈ 8e-8 s at E* = 6.5 MPa; the paper's Table 1
   steps are ≈ 1e-7 s once read as dimensionless, physics.md §1.6 item 3).
 
@@ -128,7 +130,9 @@ def deck(name, dim, u, phi, t_end_dimless, two_way, quick):
               "", "[coupling]", f'mode = "{"two_way" if two_way else "one_way"}"']
     if two_way:
         lines += ['drag = "beetstra"', 'kernel = "peskin4"',
-                  f"filter_passes = {1 if quick else 4}"]
+                  f"filter_passes = {1 if quick else 4}",
+                  'drag_update = "fluid_step"    # K_p held per fluid step, as CFDEM per coupling '
+                  'interval']
     else:
         lines += ['fluid_field = "analytic"       # the paper\'s one-way assumption', 'drag = "stokes"']
     lines += ["", "[analysis]", f"start = {fmt(t_start)}             # after the initial filling",

@@ -634,6 +634,12 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
   Tsuji dashpot; today's binary is within 0.006. Rerun a case to see the change; its
   checkpoints continue as written with `--set particles.contact.locate_events=false --set
   particles.contact.damping_velocity=half_step`.
+- **Drag update (3D two-way).** The 3D two-way decks now hold each particle's K_p for a fluid
+  step (`coupling.drag_update = "fluid_step"`, as CFDEM holds its drag over a coupling
+  interval; docs/coupling.md "Drag update"). That lets the multi-rate windows open, and the
+  positions differ from the per-sub-step drag by ≈ 4·10⁻⁹ d over 30 fluid steps
+  (`test_drag_update`). Every 3D two-way run on this page was made before that, with the
+  closure evaluated at every sub-step.
 - **DEM step.** lbdem's automatic step (8.1·10⁻⁸ s at E* = 6.5 MPa, set by the Rayleigh
   criterion). Table 1's steps read as U·Δt/H give ≈ 10⁻⁷ s for every case (physics.md §1.6).
 - **End times.** t_2D = Ut/H = 116/155/235 (≈ 10 s for every case), t_3D = Ut/(2R) = 50
