@@ -89,14 +89,18 @@ def coupled_table(rows):
     return "\n".join(lines)
 
 
+def full_case_text(seconds):
+    """The extrapolated full case: hours from one hour up, else minutes."""
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.1f} min"
+
+
 def channel_table(rows):
     lines = ["| scene | particles | threads | DEM team | µs per DEM step | sim s per wall s | "
              "full case | fluid | neighbours | contacts | drag + coupling | integration | "
              "analysis | output |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        full = r["full_case_wall_s"]
-        full_s = f"{full / 3600:.1f} h" if full >= 3600 else f"{full / 60:.1f} min"
+        full_s = full_case_text(r["full_case_wall_s"])
         pct = lambda k: f"{100 * r[k]:.0f} %"
         lines.append(f"| {r['scene']} | {r['n']} | {r['threads']} | {r.get('dem_team', '')} | "
                      f"{r['us_per_dem_step']:.1f} | {r['sim_s_per_wall_s']:.3g} | {full_s} | "
@@ -112,8 +116,7 @@ def multirate_table(rows):
              "contacts | integration | drag + coupling |", "|---|---|---|---|---|---|---|---|---|---|"]
     base = {r["scene"]: r["us_per_dem_step"] for r in rows if r["build"] == rows[0]["build"]}
     for r in rows:
-        full = r["full_case_wall_s"]
-        full_s = f"{full / 3600:.1f} h" if full >= 3600 else f"{full / 60:.1f} min"
+        full_s = full_case_text(r["full_case_wall_s"])
         pct = lambda k: f"{100 * r.get(k, 0):.0f} %"
         sp = base.get(r["scene"], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
         lines.append(f"| {r['build']} | {r['scene']} | {r['n']} | {r['us_per_dem_step']:.1f} | "
@@ -129,8 +132,7 @@ def dragupdate_table(rows):
              "|---|---|---|---|---|---|---|---|---|---|"]
     base = {r["threads"]: r["us_per_dem_step"] for r in rows if r["update"] == "sub_step"}
     for r in rows:
-        full = r["full_case_wall_s"]
-        full_s = f"{full / 3600:.1f} h" if full >= 3600 else f"{full / 60:.1f} min"
+        full_s = full_case_text(r["full_case_wall_s"])
         pct = lambda k: f"{100 * r.get(k, 0):.0f} %"
         sp = base.get(r["threads"], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
         lines.append(f"| `{r['update']}` | {r['threads']} | {r['us_per_dem_step']:.1f} | "
@@ -170,6 +172,25 @@ def bench_env(lbdem, what, repeats, env_list):
             p = subprocess.run([str(lbdem), "bench", what, "--json"], capture_output=True,
                                text=True, check=True, env=e)
             run += [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
+        runs.append(run)
+    return runs
+
+
+def channel_variants(variants, common, tag, repeats, scene=None):
+    """`lbdem bench channel --json` once per (label, binary, extra args) variant, alternating
+    within each repeat; each row tagged row[tag] = label (only `scene`'s rows when given)."""
+    runs = []
+    for _ in range(repeats):
+        run = []
+        for label, exe, extra in variants:
+            p = subprocess.run([str(exe), "bench", "channel", "--json", *common, *extra],
+                               capture_output=True, text=True, check=True)
+            for l in p.stdout.splitlines():
+                if l.startswith("{"):
+                    r = json.loads(l)
+                    if scene is None or r["scene"] == scene:
+                        r[tag] = label
+                        run.append(r)
         runs.append(run)
     return runs
 
@@ -287,18 +308,7 @@ def main():
             if args.baseline:
                 builds.insert(0, ("before", args.baseline, []))
             loads = [load_average()]
-            runs = []
-            for _ in range(args.repeats):
-                run = []
-                for name, exe, extra in builds:
-                    p = subprocess.run([str(exe), "bench", "channel", "--json", "--threads", "1",
-                                        *extra], capture_output=True, text=True, check=True)
-                    for l in p.stdout.splitlines():
-                        if l.startswith("{"):
-                            r = json.loads(l)
-                            r["build"] = name
-                            run.append(r)
-                runs.append(run)
+            runs = channel_variants(builds, ["--threads", "1"], "build", args.repeats)
             loads.append(load_average())
         save_runs(raw, "multirate", runs, None if args.from_raw else loads)
         rows = median_rows(runs, lambda r: (r["build"], r["scene"]),
@@ -315,22 +325,11 @@ def main():
         if args.from_raw:
             runs = bench(args.lbdem, "dragupdate", args.repeats, True)
         else:
+            variants = [(u, args.lbdem, ["--set", f"coupling.drag_update={u}"])
+                        for u in ("sub_step", "fluid_step")]
             loads = [load_average()]
-            runs = []
-            for _ in range(args.repeats):
-                run = []
-                for update in ("sub_step", "fluid_step"):
-                    p = subprocess.run([str(args.lbdem), "bench", "channel", "--json",
-                                        "--threads", "1", "2", "--set",
-                                        f"coupling.drag_update={update}"],
-                                       capture_output=True, text=True, check=True)
-                    for l in p.stdout.splitlines():
-                        if l.startswith("{"):
-                            r = json.loads(l)
-                            if r["scene"] == "pipe3d":
-                                r["update"] = update
-                                run.append(r)
-                runs.append(run)
+            runs = channel_variants(variants, ["--threads", "1", "2"], "update", args.repeats,
+                                    scene="pipe3d")
             loads.append(load_average())
         save_runs(raw, "dragupdate", runs, None if args.from_raw else loads)
         rows = median_rows(runs, lambda r: (r["update"], r["threads"]),
