@@ -10,8 +10,10 @@ damping or the Tsuji dashpot with e = 0.5, impact speed V = 1e-5 ... 1 m/s (half
     lbdem run inputs/dem_jkr_wall_impact.toml   (wall; automatic step)
 
 and the same with particles.time_step.dt = automatic/100, and compares: stick or rebound, and
-the restitution e = -v_n(after)/v_n(before). The gap at the start is 0.37 V dt (contact begins
-inside the first step, at a fraction that is not special). Writes docs/jkr_impacts.csv and a
+the restitution e = -v_n(after)/v_n(before). The gap at the start is phase·V·dt: the contact
+begins inside the first step at that fraction of it, and the automatic step runs every case at
+the phases 0.05, 0.37, 0.7 and 0.95 (the error depends on it; the reference at dt/100 runs at
+0.37 and is converged at any). Writes docs/jkr_impacts.csv (a row per phase) and a
 Markdown summary (docs/jkr_impacts.md): per family the largest |e - e_fine| and the outcome
 mismatches, and the near-threshold rows.
 
@@ -66,7 +68,10 @@ def geometry_sets(kind, V, gap):
             f"particles.init.velocities=[0,{-V:.17g},0]"]
 
 
-def run_case(lbdem, work, kind, E, phi, e, V, extra):
+PHASES = (0.05, 0.37, 0.7, 0.95)
+
+
+def run_case(lbdem, work, kind, E, phi, e, V, extra, phases=(0.37,)):
     deck = os.path.join(ROOT, "inputs",
                         "dem_jkr_impact.toml" if kind == "pair" else "dem_jkr_wall_impact.toml")
     base = case_sets(kind, E, phi, e, V) + extra
@@ -76,13 +81,15 @@ def run_case(lbdem, work, kind, E, phi, e, V, extra):
     _, tj = check_value(chk, "DEM step bound: JKR oscillation")
     _, th = check_value(chk, "DEM step bound: Hertz collision")
     T = max(float(tj.split("×")[1].split()[0]), float(th.split("×")[1].split()[0]))
-    gap = 0.37 * V * dt0
-    # Long enough to see a stick (40 periods), short enough that a rebound never reaches the
-    # box walls (20 µm of travel after a contact of a few periods).
-    end = gap / V + min(40.0 * T, 3.0 * T + 1e-5 / V)
     res = {}
-    for label, dt_sets in (("auto", []), ("fine", [f"particles.time_step.dt={dt0 / 100:.17g}"])):
-        out = os.path.join(work, label)
+    runs = [(("auto", ph), [], ph) for ph in phases]
+    runs.append((("fine", 0.37), [f"particles.time_step.dt={dt0 / 100:.17g}"], 0.37))
+    for label, dt_sets, phase in runs:
+        gap = phase * V * dt0
+        # Long enough to see a stick (40 periods), short enough that a rebound never reaches
+        # the box walls (20 µm of travel after a contact of a few periods).
+        end = gap / V + min(40.0 * T, 3.0 * T + 1e-5 / V)
+        out = os.path.join(work, label[0])
         args = ["run", deck, "--quiet", "--out", out, "--set", f"simulation.end_time={end:.17g}"]
         for s in base + geometry_sets(kind, V, gap) + dt_sets:
             args += ["--set", s]
@@ -118,20 +125,24 @@ def main():
                         vs = list(speeds)
                         if e == 1.0:
                             probe = run_case(a.lbdem, work, kind, E, phi, e, 1.0, a.set)
-                            Vs = probe["auto"]["Vs"]
+                            Vs = probe[("auto", 0.37)]["Vs"]
                             vs += [f * Vs for f in (1.02, 1.05, 1.2, 2.0)]
                         for V in sorted(vs):
-                            r = run_case(a.lbdem, work, kind, E, phi, e, V, a.set)
-                            ra, rf = r["auto"], r["fine"]
-                            row = dict(kind=kind, E=E, phi=phi, e_in=e, V=V,
-                                       V_over_Vs=V / ra["Vs"], stuck_auto=ra["stuck"],
-                                       stuck_fine=rf["stuck"], e_auto=ra["e"], e_fine=rf["e"],
-                                       de=abs(ra["e"] - rf["e"]), steps_auto=ra["steps"],
-                                       dt_auto=ra["dt"])
-                            rows.append(row)
-                            print("{kind} E={E:.3g} phi={phi} e={e_in} V={V:.3e} V/Vs={V_over_Vs:.3f}"
-                                  " stuck {stuck_auto}/{stuck_fine} e {e_auto:.5f}/{e_fine:.5f}"
-                                  " |de|={de:.2e} steps={steps_auto}".format(**row), flush=True)
+                            r = run_case(a.lbdem, work, kind, E, phi, e, V, a.set, PHASES)
+                            rf = r[("fine", 0.37)]
+                            for ph in PHASES:
+                                ra = r[("auto", ph)]
+                                row = dict(kind=kind, E=E, phi=phi, e_in=e, V=V, phase=ph,
+                                           V_over_Vs=V / ra["Vs"], stuck_auto=ra["stuck"],
+                                           stuck_fine=rf["stuck"], e_auto=ra["e"],
+                                           e_fine=rf["e"], de=abs(ra["e"] - rf["e"]),
+                                           steps_auto=ra["steps"], dt_auto=ra["dt"])
+                                rows.append(row)
+                                print("{kind} E={E:.3g} phi={phi} e={e_in} V={V:.3e} "
+                                      "V/Vs={V_over_Vs:.3f} phase={phase} stuck "
+                                      "{stuck_auto}/{stuck_fine} e {e_auto:.5f}/{e_fine:.5f}"
+                                      " |de|={de:.2e} steps={steps_auto}".format(**row),
+                                      flush=True)
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "jkr_impacts.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
@@ -144,7 +155,7 @@ def main():
         d["n"] += 1
         d["mismatch"] += r["stuck_auto"] != r["stuck_fine"]
         if r["de"] > d["de"]:
-            d["de"], d["where"] = r["de"], f"{r['V_over_Vs']:.3g}"
+            d["de"], d["where"] = r["de"], f"{r['V_over_Vs']:.3g} | {r['phase']}"
     cmd = " ".join(["tools/jkr_impacts.py"] + (["--quick"] if a.quick else []) +
                    [f"--set {x}" for x in a.set])
     lines = ["# Head-on JKR impacts: the automatic step against dt/100",
@@ -153,12 +164,13 @@ def main():
              "[dem.md](dem.md), \"Contact events\".*",
              "",
              "Per family, the cases (speeds 1e-5–1 m/s in half decades, and without damping "
-             "1.02, 1.05, 1.2 and 2 V_s), how many stick at one step and rebound at the other, "
+             "1.02, 1.05, 1.2 and 2 V_s; each at the touch phases 0.05, 0.37, 0.7 and 0.95 of a "
+             "step), how many stick at one step and rebound at the other, "
              "and the largest difference of the restitution e = −v_n(after)/v_n(before). "
              "Rows: docs/jkr_impacts.csv.",
              "",
-             "| contact | E* (Pa) | φ | e (Tsuji) | cases | outcome differs | max \\|e − e_fine\\| | at V/V_s |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| contact | E* (Pa) | φ | e (Tsuji) | cases | outcome differs | max \\|e − e_fine\\| | at V/V_s | phase |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for (kind, E, phi, e), d in fam.items():
         lines.append(f"| {kind} | {E:.3g} | {phi} | {'none' if e == 1 else e} | {d['n']} | "
                      f"{d['mismatch']} | {d['de']:.4f} | {d['where']} |")

@@ -631,9 +631,11 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
   default: `particles.contact.locate_events`, `particles.contact.damping_velocity`,
   docs/dem.md "Contact events"). At the automatic step those runs' head-on restitution is off
   the converged value by up to 0.06 just above the sticking speed and by up to 0.03 with the
-  Tsuji dashpot; today's binary is within 0.006. Rerun a case to see the change; its
-  checkpoints continue as written with `--set particles.contact.locate_events=false --set
-  particles.contact.damping_velocity=half_step`.
+  Tsuji dashpot; today's binary, which also moves the pair by the onset step's displacement
+  (the onset dipole), is within 0.005 with the touch anywhere in its step. Rerun a case to see
+  the change; its checkpoints continue as written with `--set
+  particles.contact.locate_events=false --set particles.contact.damping_velocity=half_step`
+  (the dipole belongs to the located onset).
 - **Drag update (3D two-way).** The 3D two-way decks now hold each particle's K_p for a fluid
   step (`coupling.drag_update = "fluid_step"`, as CFDEM holds its drag over a coupling
   interval; docs/coupling.md "Drag update"). That lets the multi-rate windows open, and the

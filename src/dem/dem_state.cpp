@@ -33,19 +33,22 @@ void unflat(const State& s, const std::string& name, std::size_t n, std::vector<
   if (n) std::memcpy(static_cast<void*>(out.data()), d.data(), n * sizeof(T));
 }
 
-/// Contact histories as 8 doubles each (a, ξ_s, ξ_R, ξ_T) plus the active flags: field by
-/// field, so struct padding never reaches the file.
+/// Contact histories as 8 doubles each (a, ξ_s, ξ_R, ξ_T) plus the active flags and the owed
+/// dipole halves: field by field, so struct padding never reaches the file.
 void put_history(State& s, const std::string& name, const std::vector<ContactHistory>& h) {
   std::vector<double> d;
   d.reserve(8 * h.size());
   std::vector<std::uint8_t> act(h.size());
+  std::vector<double> pend(h.size());
   for (std::size_t k = 0; k < h.size(); ++k) {
     const ContactHistory& c = h[k];
     d.insert(d.end(), {c.a, c.xs[0], c.xs[1], c.xs[2], c.xr[0], c.xr[1], c.xr[2], c.xt});
     act[k] = c.active;
+    pend[k] = c.pending;
   }
   s.put(name, std::move(d));
   s.put(name + "_active", std::move(act));
+  s.put(name + "_pending", std::move(pend));
 }
 
 void get_history(const State& s, const std::string& name, std::size_t n,
@@ -60,6 +63,12 @@ void get_history(const State& s, const std::string& name, std::size_t n,
     for (int a = 0; a < 3; ++a) c.xs[a] = q[1 + a], c.xr[a] = q[4 + a];
     c.xt = q[7];
     c.active = act[k];
+  }
+  // The onset dipole's owed half (docs/dem.md, "Contact events"); checkpoints written before
+  // it have none, and a contact formed in their last step continues without it.
+  if (s.has(name + "_pending")) {
+    const auto& p = s.get<double>(name + "_pending", n);
+    for (std::size_t k = 0; k < n; ++k) h[k].pending = static_cast<float>(p[k]);
   }
 }
 

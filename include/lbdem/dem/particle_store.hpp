@@ -23,7 +23,11 @@ struct ContactHistory {
   Real xr[3] = {0, 0, 0};   ///< rolling displacement ξ_R, m
   Real xt = 0;              ///< twisting angle ξ_T, rad
   std::uint8_t active = 0;  ///< JKR contact exists (hysteresis flag)
+  /// N, the second half of the onset's displacement dipole, owed by the next evaluation
+  /// (docs/dem.md, "Contact events"); 0 otherwise. A float in the struct's padding.
+  float pending = 0;
 };
+static_assert(sizeof(ContactHistory) == 72, "ContactHistory: pending must stay in the padding");
 
 struct ParticleStore {
   std::vector<Real> x, y, z;     ///< m, position

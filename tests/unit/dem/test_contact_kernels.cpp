@@ -268,6 +268,18 @@ Real jkr_impulse_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
   return q * (d1 - d0) / n / v;
 }
 
+/// ∫ (t1 - t) F(δ(t)) dt over the same path (t1 its end): the displacement moment.
+Real jkr_moment_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
+  const int n = 200000;
+  Real q = 0, a = 0;
+  for (int i = 0; i < n; ++i) {
+    const Real d = d0 + (d1 - d0) * (i + 0.5) / n;
+    a = jkr_contact_radius(d, c, a);
+    q += (d1 - d) / v * jkr_force(a, c);
+  }
+  return q * (d1 - d0) / n / v;
+}
+
 /// Head-on contact along x at overlap `delta`, approach speed v (negative: separating).
 ContactGeom head_on(const JkrConstants& c, Real delta, Real v) {
   ContactGeom g;
@@ -295,10 +307,13 @@ TEST(JkrKernel, WorkRatioIsTheForceIntegral) {
 TEST(JkrKernel, OnsetEventGivesTheImpulseOfThePartInContact) {
   // A pair that touched after the part s of the step: the evaluation's force F' makes the
   // step's share dt/2·F' + (the next half kick's dt/2·F') carry the exact elastic impulse of
-  // the part in contact plus the next half kick's dt/2·F(δ^{n+1}) (no damping here).
+  // the part in contact plus the next half kick's dt/2·F(δ^{n+1}) (no damping here), plus the
+  // first half X of the displacement dipole; the next evaluation pays -X back.
   using S = Slots<true, false, false, false, false>;
   const auto c = jkr_constants(kR, kE, kGamma);
-  const Real v = 2e-3, dt = 1e-8;
+  // Fast enough that the force changes along the part in contact (δ^{n+1} up to 0.2 δ_c), so
+  // that the moment's linear profile is tested, not only its constant part.
+  const Real dt = 1e-8, v = 0.2 * c.delta_c / dt;
   ContactMaterial mat;
   mat.E = kE, mat.gamma = kGamma, mat.locate = true;
   for (Real s : {0.0, 0.3, 0.9}) {
@@ -308,9 +323,23 @@ TEST(JkrKernel, OnsetEventGivesTheImpulseOfThePartInContact) {
     ASSERT_TRUE(evaluate_contact<S>(g, mat, h, dt, o));
     const Real a = jkr_contact_radius(g.delta, c, 0), F1 = jkr_force(a, c);
     const Real J = jkr_impulse_quadrature(c, 0.0, g.delta, v);  // contact part of this step
-    // o.F_n·dt = J (this step) + dt/2·F1 (the next step's first half kick).
-    EXPECT_NEAR(o.F_n * dt, J + 0.5 * dt * F1, 1e-6 * c.F_c * dt) << "s=" << s;
+    // The dipole: X·dt² = ∫(t^{n+1} - t) F dt over the part in contact, with F taken linear in
+    // t there. That profile is off by 2.4e-3 of M at δ^{n+1} = 0.2 δ_c (falling as δ²); the
+    // weights 1/3, 1/6 swapped would be off by 4 %.
+    const Real M = jkr_moment_quadrature(c, 0.0, g.delta, v);
+    const Real X = -static_cast<Real>(h.pending);
+    EXPECT_NEAR(X * dt * dt, M, 1e-2 * std::fabs(M)) << "s=" << s;
+    EXPECT_LT(X, 0);  // attractive: the pair is pulled in, as the -8/9 F_c of the touch does
+    // o.F_n·dt = J (this step) + dt/2·F1 (the next step's first half kick) + X·dt.
+    EXPECT_NEAR(o.F_n * dt, J + 0.5 * dt * F1 + X * dt, 1e-6 * c.F_c * dt) << "s=" << s;
     EXPECT_EQ(h.active, 1);
+    // The next evaluation (the pair moved on by v·dt) adds -X to its force once.
+    ContactGeom g2 = g;
+    g2.delta += v * dt;
+    ContactOut o2;
+    ASSERT_TRUE(evaluate_contact<S>(g2, mat, h, dt, o2));
+    EXPECT_NEAR(o2.F_n, o2.F_ne - X, 1e-12 * c.F_c) << "s=" << s;
+    EXPECT_EQ(h.pending, 0.0f);
   }
   // Off: the plain evaluation; a particle placed in contact (δ > v dt): nothing corrected.
   for (bool locate : {false, true}) {

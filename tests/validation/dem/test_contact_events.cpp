@@ -58,10 +58,11 @@ struct Outcome {
   double e = 0, stuck = 0, Vs = 0, steps = 0, wall_s = 0;
 };
 
-/// The impact at step dt (0: automatic); the gap is 0.37 V dt_auto for both steps, so that the
-/// contact begins inside a step at a fraction that is not special.
-Outcome impact(const Impact& c, double dt_auto, double dt, const std::string& extra = {}) {
-  const double gap = 0.37 * c.V * dt_auto;
+/// The impact at step dt (0: automatic); the gap is `phase`·V·dt_auto, so that the contact
+/// begins inside a step at that fraction of it (0.37: a fraction that is not special).
+Outcome impact(const Impact& c, double dt_auto, double dt, const std::string& extra = {},
+               double phase = 0.37) {
+  const double gap = phase * c.V * dt_auto;
   // Long enough to see a stick, short enough that a rebound never reaches the box walls.
   const double end = gap / c.V + 400 * dt_auto + std::min(800 * dt_auto, 1e-5 / c.V);
   auto o = material(c);
@@ -74,13 +75,19 @@ Outcome impact(const Impact& c, double dt_auto, double dt, const std::string& ex
           r.results.at("steps_per_contact"), r.wall_s};
 }
 
+constexpr double kPhases[] = {0.05, 0.37, 0.7, 0.95};
+
 struct Family {
   double worst = 0, worst_near = 0, wall_s = 0;
   int cases = 0, mismatches = 0;
+  std::string log;  ///< the cases whose outcome differs from dt/100's
 };
 
 /// Every speed of the family: the decades 1e-5 … 1 m/s, and for the undamped law also
-/// 1.02, 1.05, 1.2 and 2 V_s. `near` collects |Δe| below 1.2 V_s apart.
+/// 1.02, 1.05, 1.2 and 2 V_s. `near` collects |Δe| below 1.2 V_s apart. The automatic step
+/// runs each speed with the touch at four fractions of a step (`kPhases`): the error of an
+/// impact depends on where in its step the contact begins (0.0138 at 0.05, 0.0060 at 0.37,
+/// 1.02 V_s, before the onset dipole); the reference at dt/100 is converged at any of them.
 Family sweep(bool wall, double E, double phi, double e_in, const std::string& extra = {}) {
   Family f;
   std::vector<double> speeds{1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0};
@@ -92,20 +99,25 @@ Family sweep(bool wall, double E, double phi, double e_in, const std::string& ex
   for (double V : speeds) {
     const Impact c{wall, E, phi, e_in, V};
     const double dt0 = automatic_step(c);
-    const Outcome a = impact(c, dt0, 0, extra), b = impact(c, dt0, dt0 / 100, extra);
-    ++f.cases;
-    f.wall_s += a.wall_s + b.wall_s;
-    if (a.stuck != b.stuck) {
-      ++f.mismatches;
-      ADD_FAILURE() << (wall ? "wall" : "pair") << " E*=" << E << " phi=" << phi << " e=" << e_in
-                    << " V=" << V << ": stuck " << a.stuck << " at the "
-                    << "automatic step, " << b.stuck << " at dt/100";
-      continue;
+    const Outcome b = impact(c, dt0, dt0 / 100, extra);
+    f.wall_s += b.wall_s;
+    for (double phase : kPhases) {
+      const Outcome a = impact(c, dt0, 0, extra, phase);
+      ++f.cases;
+      f.wall_s += a.wall_s;
+      if (a.stuck != b.stuck) {
+        ++f.mismatches;
+        f.log += fmt::format(
+            "{} E*={} phi={} e={} V={} phase={}: stuck {} at the automatic step, "
+            "{} at dt/100\n",
+            wall ? "wall" : "pair", E, phi, e_in, V, phase, a.stuck, b.stuck);
+        continue;
+      }
+      const double de = std::fabs(a.e - b.e);
+      const bool near = V > a.Vs && V < 1.2 * a.Vs * (1 - 1e-9);
+      double& worst = near ? f.worst_near : f.worst;
+      worst = std::max(worst, de);
     }
-    const double de = std::fabs(a.e - b.e);
-    const bool near = V > a.Vs && V < 1.2 * a.Vs * (1 - 1e-9);
-    double& worst = near ? f.worst_near : f.worst;
-    worst = std::max(worst, de);
   }
   return f;
 }
@@ -118,10 +130,10 @@ std::string name_of(bool wall, double E, double phi) {
 
 TEST(ContactEvents, UndampedImpactsMatchTheSmallStep) {
   // No damping: the only loss is the adhesive hysteresis, and the converged restitution is the
-  // energy balance's. Tolerance 0.005 (issue 8) from 1.2 V_s up; just above the threshold
-  // (1.02–1.05 V_s) the restitution is e = sqrt(1 - (V_s/V)²), whose slope 1/(2e)·d(ΔE/E_kin)
-  // amplifies the second-order residual of the step (≈ 50 steps per contact at 6.5 MPa): there
-  // 0.008, measured 0.0060 (tools/jkr_impacts.py; 0.058 before the events were located).
+  // energy balance's. Tolerance 0.005 (issue 8) at every speed and touch phase. Just above the
+  // threshold (1.02–1.05 V_s) e = sqrt(1 - (V_s/V)²), whose slope 1/(2e)·d(ΔE/E_kin) magnifies
+  // the step's residual (≈ 50 steps per contact at 6.5 MPa): measured 0.0041 there with the
+  // onset dipole, 0.0138 without it, 0.058 before the events were located (docs/dem.md).
   for (bool wall : {false, true})
     for (double E : {6.5e6, 1e9})
       for (double phi : {15.0, 15000.0}) {
@@ -129,9 +141,9 @@ TEST(ContactEvents, UndampedImpactsMatchTheSmallStep) {
         print_validation(name_of(wall, E, phi), f.worst, f.wall_s,
                          fmt::format("near_threshold={:.4g} cases={} outcome_mismatches={}",
                                      f.worst_near, f.cases, f.mismatches));
-        EXPECT_EQ(f.mismatches, 0);
+        EXPECT_EQ(f.mismatches, 0) << f.log;
         EXPECT_LT(f.worst, 0.005) << name_of(wall, E, phi);
-        EXPECT_LT(f.worst_near, 0.008) << name_of(wall, E, phi);
+        EXPECT_LT(f.worst_near, 0.005) << name_of(wall, E, phi);
       }
 }
 
@@ -162,11 +174,13 @@ TEST(ContactEvents, HalfStepDashpotConvergesAtFirstOrder) {
 
 TEST(ContactEvents, WithoutEventLocationTheGuardFails) {
   // The same family with the plain velocity-Verlet evaluation (particles.contact.
-  // locate_events = false, as LAMMPS): the first-order error of the force jumps, 0.058 at
-  // 1.02 V_s and 0.013 at 2 V_s (issue 8: "off by up to ≈ 0.07").
+  // locate_events = false, as LAMMPS): the first-order error of the force jumps, 0.11 near
+  // the threshold and 0.05 above it over the four touch phases (issue 8: "off by up to ≈
+  // 0.07"), and one impact at 1.02 V_s sticks that rebounds at dt/100.
   const Family f = sweep(false, 6.5e6, 15000.0, 1.0, "particles.contact.locate_events=false");
   print_validation("dem_jkr_impacts_pair_plain_verlet", std::max(f.worst, f.worst_near), f.wall_s,
-                   fmt::format("near_threshold={:.4g} above={:.4g}", f.worst_near, f.worst));
+                   fmt::format("near_threshold={:.4g} above={:.4g} outcome_mismatches={}",
+                               f.worst_near, f.worst, f.mismatches));
   EXPECT_GT(f.worst_near, 0.02);
   EXPECT_GT(f.worst, 0.005);
 }
@@ -183,7 +197,7 @@ TEST(ContactEvents, DampedImpactsMatchTheSmallStep) {
         const Family f = sweep(wall, E, phi, 0.5);
         print_validation(name_of(wall, E, phi) + "_damped", std::max(f.worst, f.worst_near),
                          f.wall_s, fmt::format("cases={}", f.cases));
-        EXPECT_EQ(f.mismatches, 0);
+        EXPECT_EQ(f.mismatches, 0) << f.log;
         EXPECT_LT(std::max(f.worst, f.worst_near), 0.005) << name_of(wall, E, phi);
       }
 }

@@ -82,21 +82,35 @@ struct ContactOut {
 /// Onset: the contact formed in this step when δ^{n+1} ≤ v_n dt (v_n the approach speed at the
 /// half step, with which the positions moved); otherwise (a particle placed in contact)
 /// nothing is corrected. Returns the force to use in place of F_n = F_e + F_d at δ^{n+1}.
+///
+/// The impulse alone leaves the positions behind: the force of the part in contact, τ =
+/// (1 - s)·dt, would have moved the pair by -M/m* by t^{n+1}, M = ∫(t^{n+1} - t) F dt ≈
+/// τ²(F_0/3 + F_n/6) (F linear from the touch, F_0 = -8/9 F_c plus the dashpot there), while the
+/// drift moved it at constant speed. The error is O(τ²), and e = √(1 - (V_s/V)²) magnifies it
+/// just above the sticking speed (0.013 at the automatic step before this correction). A
+/// displacement dipole delivers it: X = M/dt² in this evaluation and -X in the next one
+/// (`pending`, kept in the contact's history) move the pair by -X·dt²/m* over the next step and
+/// carry no net impulse. X is rounded to float so that the two halves cancel exactly.
 template <class S>
 __attribute__((noinline)) Real jkr_onset_force(const ContactGeom& g, const ContactMaterial& mat,
                                                Real F_n, Real F_e, Real a, Real v_n,
-                                               [[maybe_unused]] Real v_d, Real dt) {
+                                               [[maybe_unused]] Real v_d, Real dt, float& pending) {
   const Real vdt = v_n * dt;
   if (!(vdt > 0) || !(g.delta <= vdt)) return F_n;
   const Real s = 1.0 - g.delta / vdt;  // part of the step before the touch
   const JkrConstants& k = g.jkr;
   Real J = k.F_c * k.delta_c * jkr_work_ratio(kJkrX0, a / k.a0) / v_n;  // elastic, exact in δ
+  Real F_0 = k.F_c * jkr_force_ratio(kJkrX0);                           // -8/9 F_c
   if constexpr (S::kDamp) {
     const Real D0 = tsuji_eta(mat.alpha, g.m, mat.E, kJkrX0 * k.a0) * v_d;
     J += 0.5 * (1.0 - s) * dt * (D0 + (F_n - F_e));
+    F_0 += D0;
   }
+  const Real tau = (1.0 - s) * dt;
+  const float X = static_cast<float>(tau * tau * (F_0 / 3.0 + F_n / 6.0) / (dt * dt));
+  pending = -X;
   // VV's share of this step from F_n is dt/2·F_n; the part in contact is J.
-  return F_n + (J - 0.5 * dt * F_n) / dt;
+  return F_n + (J - 0.5 * dt * F_n) / dt + static_cast<Real>(X);
 }
 
 /// Break: the contact (contact radius a_prev at the previous evaluation, δ^n on the branch)
@@ -146,14 +160,16 @@ inline __attribute__((always_inline)) bool evaluate_contact(const ContactGeom& g
       if (g.delta < 0) return false;
       h.active = 1;
       h.a = 0;
+      h.pending = 0;
       onset = true;
     } else if (g.delta <= mat.break_ratio * g.jkr.delta_c * (1.0 - 1e-12)) {
-      const Real a_prev = h.a;
+      const Real a_prev = h.a, owed = static_cast<Real>(h.pending);
       h = ContactHistory{};
       if (!mat.locate) return false;
       // Broken inside this step: the force it still owes (or the excess the first half kick
-      // gave), applied once; no contact remains (h is cleared, the tangential springs too).
-      const Real C = jkr_break_force<S>(g, mat, a_prev, dt);
+      // gave), applied once, and the onset dipole's second half if the contact lasted one
+      // step; no contact remains (h is cleared, the tangential springs too).
+      const Real C = jkr_break_force<S>(g, mat, a_prev, dt) + owed;
       if (C == 0) return false;
       out = ContactOut{};
       out.F_i = -C * g.n;
@@ -185,8 +201,14 @@ inline __attribute__((always_inline)) bool evaluate_contact(const ContactGeom& g
       eta = tsuji_eta(mat.alpha, g.m, mat.E, a);
     F_n += eta * v_d;
   }
-  if constexpr (S::kJkr)
-    if (onset && mat.locate) F_n = jkr_onset_force<S>(g, mat, F_n, F_ne, a, v_n, v_d, dt);
+  if constexpr (S::kJkr) {
+    if (onset && mat.locate) {
+      F_n = jkr_onset_force<S>(g, mat, F_n, F_ne, a, v_n, v_d, dt, h.pending);
+    } else if (h.pending != 0) {  // the onset dipole's second half (one step after the touch)
+      F_n += static_cast<Real>(h.pending);
+      h.pending = 0;
+    }
+  }
   out.F_i = -F_n * g.n;
   out.T_i = V3{};
   out.T_j = V3{};
