@@ -8,7 +8,10 @@
 // many times (small skin), so the contact history crosses the restart through rebuilds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
+#include <variant>
 
 #include "../validation_line.hpp"
 #include "restart_case.hpp"
@@ -94,6 +97,42 @@ TEST(Restart, TwoWayPipe3dIsBitwise) {
 
 TEST(Restart, TwoWaySettling3dIsBitwise) {
   check_case(kSettling, 12, "settling_3d");
+}
+
+/// (e) A head-on JKR pair (and a sphere on an adhesive wall) whose contact forms inside step 20
+/// of 40 (dt fixed at 3.5e-8 s, below both automatic bounds; approach 0.1 m/s, touch at 19.4
+/// steps): the checkpoint at step 20 holds the onset dipole's owed half (`..._pending`, docs/dem.md
+/// "Contact events"), which the restarted run must pay at step 21 as the uninterrupted one does.
+const Case kOnsetPair{"dem_jkr_impact.toml",
+                      {"particles.time_step.dt=3.5e-8",
+                       "particles.init.positions=[4.496605e-5,5e-5,5e-5,5.503395e-5,5e-5,5e-5]",
+                       "output.series_every=3.5e-8", "output.vtk=true", "output.every=3.5e-7"}};
+const Case kOnsetWall{
+    "dem_jkr_wall_impact.toml",
+    {"particles.time_step.dt=3.5e-8", "particles.init.positions=[5e-5,5.0679e-6,5e-5]",
+     "particles.init.velocities=[0,-0.1,0]", "output.series_every=3.5e-8", "output.vtk=true",
+     "output.every=3.5e-7"}};
+
+/// The largest |owed half| in a checkpoint's `…_pending` entries (N).
+double max_pending(const io::State& s) {
+  double m = 0;
+  for (const auto& [name, e] : s.entries())
+    if (name.size() >= 8 && name.compare(name.size() - 8, 8, "_pending") == 0)
+      for (double v : std::get<std::vector<double>>(e)) m = std::max(m, std::fabs(v));
+  return m;
+}
+
+TEST(Restart, CheckpointRightAfterAContactOnsetIsBitwise) {
+  for (const Case* c : {&kOnsetPair, &kOnsetWall}) {
+    TempDir dir("onset");
+    ASSERT_EQ(run(*c, 20, 1, dir / "half").rc, kExitOk) << c->deck;
+    // The onset happened in the last step before the checkpoint: a half is owed.
+    EXPECT_GT(max_pending(io::read_checkpoint(dir / "half/checkpoint.h5")), 0.0) << c->deck;
+    ASSERT_EQ(run(*c, 19, 1, dir / "before").rc, kExitOk) << c->deck;
+    EXPECT_EQ(max_pending(io::read_checkpoint(dir / "before/checkpoint.h5")), 0.0) << c->deck;
+  }
+  check_case(kOnsetPair, 40, "jkr_onset_pair");
+  check_case(kOnsetWall, 40, "jkr_onset_wall");
 }
 
 TEST(Restart, ResultsDoNotDependOnTheThreadCount) {
