@@ -255,29 +255,28 @@ TEST(ContactLaw, HertzNoAdhesion) {
 }
 
 namespace {
-/// ∫ F(δ(t)) dt by midpoint quadrature for δ moving linearly from d0 to d1 at rate dδ/dt = v,
-/// along the stable branch (elastic JKR force, warm-started root per node).
-Real jkr_impulse_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
+/// ∫ w(δ) F(δ(t)) dt by midpoint quadrature for δ moving linearly from d0 to d1 at rate
+/// dδ/dt = v, along the stable branch (elastic JKR force, warm-started root per node).
+template <class W>
+Real jkr_path_quadrature(const JkrConstants& c, Real d0, Real d1, Real v, W weight) {
   const int n = 200000;
   Real q = 0, a = 0;
   for (int i = 0; i < n; ++i) {
     const Real d = d0 + (d1 - d0) * (i + 0.5) / n;
     a = jkr_contact_radius(d, c, a);
-    q += jkr_force(a, c);
+    q += weight(d) * jkr_force(a, c);
   }
   return q * (d1 - d0) / n / v;
 }
 
-/// ∫ (t1 - t) F(δ(t)) dt over the same path (t1 its end): the displacement moment.
+/// ∫ F dt over that path: the impulse.
+Real jkr_impulse_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
+  return jkr_path_quadrature(c, d0, d1, v, [](Real) { return Real(1); });
+}
+
+/// ∫ (t1 - t) F dt over that path (t1 its end): the displacement moment.
 Real jkr_moment_quadrature(const JkrConstants& c, Real d0, Real d1, Real v) {
-  const int n = 200000;
-  Real q = 0, a = 0;
-  for (int i = 0; i < n; ++i) {
-    const Real d = d0 + (d1 - d0) * (i + 0.5) / n;
-    a = jkr_contact_radius(d, c, a);
-    q += (d1 - d) / v * jkr_force(a, c);
-  }
-  return q * (d1 - d0) / n / v;
+  return jkr_path_quadrature(c, d0, d1, v, [&](Real d) { return (d1 - d) / v; });
 }
 
 /// Head-on contact along x at overlap `delta`, approach speed v (negative: separating).
