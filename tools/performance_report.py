@@ -111,35 +111,37 @@ def channel_table(rows):
     return "\n".join(lines)
 
 
-def multirate_table(rows):
-    lines = ["| build | scene | particles | µs per DEM step | full case | speed-up | free flights | "
-             "contacts | integration | drag + coupling |", "|---|---|---|---|---|---|---|---|---|---|"]
-    base = {r["scene"]: r["us_per_dem_step"] for r in rows if r["build"] == rows[0]["build"]}
+def speedup_table(rows, head, label, group, is_base, cols):
+    """Bench-channel variants: a label column, then `group`, µs per DEM step, full case and the
+    speed-up over the row of the same group that `is_base` picks, then the shares in `cols`."""
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    base = {r[group]: r["us_per_dem_step"] for r in rows if is_base(r)}
     for r in rows:
-        full_s = full_case_text(r["full_case_wall_s"])
         pct = lambda k: f"{100 * r.get(k, 0):.0f} %"
-        sp = base.get(r["scene"], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
-        lines.append(f"| {r['build']} | {r['scene']} | {r['n']} | {r['us_per_dem_step']:.1f} | "
-                     f"{full_s} | {sp:.2f} | {pct('multirate_free_fraction')} | "
-                     f"{pct('contacts_share')} | {pct('integration_share')} | "
-                     f"{pct('coupling_share')} |")
+        sp = base.get(r[group], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
+        lines.append(f"| {label(r)} | {r['us_per_dem_step']:.1f} | "
+                     f"{full_case_text(r['full_case_wall_s'])} | {sp:.2f} | "
+                     + " | ".join(pct(k) for k in cols) + " |")
     return "\n".join(lines)
+
+
+def multirate_table(rows):
+    return speedup_table(
+        rows, "| build | scene | particles | µs per DEM step | full case | speed-up | free flights | "
+        "contacts | integration | drag + coupling |",
+        lambda r: f"{r['build']} | {r['scene']} | {r['n']}", "scene",
+        lambda r: r["build"] == rows[0]["build"],
+        ["multirate_free_fraction", "contacts_share", "integration_share", "coupling_share"])
 
 
 def dragupdate_table(rows):
-    lines = ["| coupling.drag_update | threads | µs per DEM step | full case | speed-up | "
-             "free flights | fluid | contacts | drag + coupling | integration |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    base = {r["threads"]: r["us_per_dem_step"] for r in rows if r["update"] == "sub_step"}
-    for r in rows:
-        full_s = full_case_text(r["full_case_wall_s"])
-        pct = lambda k: f"{100 * r.get(k, 0):.0f} %"
-        sp = base.get(r["threads"], 0) / r["us_per_dem_step"] if r["us_per_dem_step"] else 0
-        lines.append(f"| `{r['update']}` | {r['threads']} | {r['us_per_dem_step']:.1f} | "
-                     f"{full_s} | {sp:.2f} | {pct('multirate_free_fraction')} | "
-                     f"{pct('fluid_share')} | {pct('contacts_share')} | "
-                     f"{pct('coupling_share')} | {pct('integration_share')} |")
-    return "\n".join(lines)
+    return speedup_table(
+        rows, "| coupling.drag_update | threads | µs per DEM step | full case | speed-up | "
+        "free flights | fluid | contacts | drag + coupling | integration |",
+        lambda r: f"`{r['update']}` | {r['threads']}", "threads",
+        lambda r: r["update"] == "sub_step",
+        ["multirate_free_fraction", "fluid_share", "contacts_share", "coupling_share",
+         "integration_share"])
 
 
 def smalldem_table(rows):
@@ -225,7 +227,8 @@ def main():
     ap.add_argument("--baseline", help="smalldem: an lbdem built before the change, run in turn "
                                        "with --lbdem (alternating, same machine state)")
     ap.add_argument("--from-raw", action="store_true",
-                    help="rebuild the fluid/dem tables from docs/performance/*.jsonl, no run")
+                    help="rebuild every table from the last runs in docs/performance/ "
+                    "(*.jsonl, lammps.txt), no run")
     args = ap.parse_args()
     doc = ROOT / "docs/performance.md"
     text = doc.read_text()
@@ -378,10 +381,14 @@ def main():
                              f"alternating, median of {args.repeats} runs{load}:\n\n"
                              + smalldem_table(rows))
     if "lammps" in args.only:
-        p = subprocess.run(["bash", str(ROOT / "tools/bench_vs_lammps.sh")], capture_output=True,
-                           text=True)
-        (raw / "lammps.txt").write_text(p.stdout + p.stderr)
-        lines = [l for l in p.stdout.splitlines() if l.startswith("ratio") or l.startswith("|")]
+        if args.from_raw:  # the last run's output, as written
+            out = (raw / "lammps.txt").read_text()
+        else:
+            p = subprocess.run(["bash", str(ROOT / "tools/bench_vs_lammps.sh")],
+                               capture_output=True, text=True)
+            (raw / "lammps.txt").write_text(p.stdout + p.stderr)
+            out = p.stdout
+        lines = [l for l in out.splitlines() if l.startswith("ratio") or l.startswith("|")]
         text = replace_block(text, "lammps",
                              "`tools/bench_vs_lammps.sh` (same command, one after the other):\n\n```\n"
                              + "\n".join(lines) + "\n```")
