@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
-#include <limits>
 #include <numeric>
 #include <string>
 
@@ -630,9 +629,7 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
   const Real* __restrict duy = drag_[2].data();
   const Real* __restrict duz = drag_[3].data();
   const std::size_t nc = kick_gen_ == drag_gen_ ? std::min(kick_nc_, P.size()) : 0;
-  // After a drag refill: the last (K, h/m) and its factor, per thread (a monodisperse scene
-  // with a slip-independent drag needs one expm1, not one per particle; same inputs, same bits).
-  Real memo_k = std::numeric_limits<Real>::quiet_NaN(), memo_hm = memo_k, memo_c = 0;
+  DragFactorMemo memo;  // after a drag refill, per thread: one factor for particles alike
   // Orphaned, in the team of step() or compute_forces; nowait: the team ends right after.
 #pragma omp for schedule(static) nowait
   for (std::size_t q = 0; q < na; ++q) {
@@ -723,9 +720,7 @@ void DemSolver::particle_sweep(bool kick, const std::int32_t* act, std::size_t n
       } else {
         const Real hm = half * P.inv_m[i], hI = half * P.inv_I[i];
         // K, h and m as when kick_c_ was filled (no drag refill since): the same c, no expm1
-        if (i >= nc && !(k == memo_k && hm == memo_hm))
-          memo_k = k, memo_hm = hm, memo_c = drag_kick_factor(k, hm);
-        const Real c = i < nc ? kick_c_[i] : memo_c;
+        const Real c = i < nc ? kick_c_[i] : memo.kick(k, hm);
         kick_c_[i] = c;
         const V3 v0{P.vx[i], P.vy[i], P.vz[i]};
         const V3 v1{drag_kick(v0.x, F.x, k, dux[i], c), drag_kick(v0.y, F.y, k, duy[i], c),

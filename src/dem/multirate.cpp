@@ -189,11 +189,7 @@ void DemSolver::sync_free(Real Ts, bool whole, Real& maxd2) {
   const std::size_t n_ext = std::min(ext_[0].size(), P.size());
   const int team = nf >= kStepParallelMin ? team_.size : 1;
   detail::run_team(team, [&] {
-    // The flight factors depend on K and 1/m only (Ts, tv are the window's): in a monodisperse
-    // scene with a slip-independent drag every free particle has the same ones, so each thread
-    // keeps the last pair (same inputs, same bits) instead of an expm1 and a 16-term series
-    // per particle.
-    Real memo_K = std::numeric_limits<Real>::quiet_NaN(), memo_im = memo_K, memo_c = 0, memo_e = 0;
+    DragFactorMemo memo;  // per thread: one pair of factors for particles alike
 #pragma omp for schedule(static) reduction(max : maxd2)
     for (std::size_t q = 0; q < nf; ++q) {
       const auto i = static_cast<std::size_t>(free_[q]);
@@ -213,12 +209,7 @@ void DemSolver::sync_free(Real Ts, bool whole, Real& maxd2) {
       } else {
         const V3 F{P.fx[i], P.fy[i], P.fz[i]};
         const Real im = P.inv_m[i];
-        if (!(K == memo_K && im == memo_im)) {
-          memo_K = K, memo_im = im;
-          memo_c = drag_kick_factor(K, tv * im);
-          memo_e = drag_drift_factor(K, Ts, im);
-        }
-        const Real c = memo_c, e = memo_e;
+        const Real c = memo.kick(K, tv * im), e = memo.drift(K, Ts, im);
         auto flight = [&](Real x, Real v, Real f, Real uu) {
           return x + Ts * v + e * (K != 0 ? f + K * (uu - v) : f);
         };

@@ -7,6 +7,7 @@
 // overshoot (e^{−a} > 0), terminal velocity exact.
 #pragma once
 #include <cmath>
+#include <limits>
 
 #include "lbdem/core/real.hpp"
 
@@ -53,6 +54,26 @@ inline Real drag_psi(Real a) {
 inline Real drag_drift_factor(Real K, Real T, Real inv_m) {
   return drag_psi(K * T * inv_m) * T * T * inv_m;
 }
+
+/// The last factors asked for, kept (one per thread): in a scene whose particles share K and m
+/// (monodisperse, a drag that does not depend on the slip) a loop computes each factor once
+/// instead of an expm1 (and for ψ a 16-term series) per particle. Same inputs, same bits.
+struct DragFactorMemo {
+  static constexpr Real kNone = std::numeric_limits<Real>::quiet_NaN();
+  Real kick_K = kNone, kick_hm = kNone, kick_c = 0;
+  Real drift_K = kNone, drift_T = kNone, drift_im = kNone, drift_e = 0;
+  /// drag_kick_factor(K, hm)
+  Real kick(Real K, Real hm) {
+    if (!(K == kick_K && hm == kick_hm)) kick_K = K, kick_hm = hm, kick_c = drag_kick_factor(K, hm);
+    return kick_c;
+  }
+  /// drag_drift_factor(K, T, inv_m)
+  Real drift(Real K, Real T, Real inv_m) {
+    if (!(K == drift_K && T == drift_T && inv_m == drift_im))
+      drift_K = K, drift_T = T, drift_im = inv_m, drift_e = drag_drift_factor(K, T, inv_m);
+    return drift_e;
+  }
+};
 
 /// Drag impulse received during that half kick (N s): what the exact ODE gives, m(v' − v) − F h,
 /// taken from the velocities actually stored so that the particle's momentum history and the
