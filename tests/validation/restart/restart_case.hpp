@@ -1,11 +1,12 @@
 // Restart harness: run a deck from inputs/ through `lbdem run`'s own code (scene::run) in a
 // folder, and compare two runs bitwise: their final checkpoints entry by entry (every entry but
-// the wall-clock times, "*wall_s"), series.csv and run.pvd byte for byte, and every frame file
-// run.pvd lists.
+// the wall-clock times, "*wall_s"), and every other file of the run folders byte for byte
+// (series.csv, run.pvd, the frames, the analysis tables) but run.json.
 #pragma once
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -141,24 +142,47 @@ inline std::string state_diff(const io::State& a, const io::State& b) {
   return out;
 }
 
-/// Files that differ between two run folders: series.csv, run.pvd and every file run.pvd of
-/// the first lists ("" when none).
+/// Files that differ between two run folders: every file of either folder (series.csv,
+/// run.pvd, the frames, the analysis tables, deck.resolved.toml, anything else), byte for byte,
+/// except the checkpoints (compared entry by entry by state_diff) and run.json (wall times, the
+/// start step); also every file run.pvd of the first lists must be there ("" when none differ).
 inline std::string output_diff(const fs::path& a, const fs::path& b) {
   std::string out;
-  std::vector<std::string> files{"series.csv", "run.pvd"};
+  std::vector<std::string> files;
+  auto add = [&](const std::string& f) {
+    if (std::find(files.begin(), files.end(), f) == files.end()) files.push_back(f);
+  };
+  add("series.csv"), add("run.pvd");
+  for (const fs::path& dir : {a, b})
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string f = e.path().filename().string();
+      if (!e.is_regular_file() || f == "run.json" || f.ends_with(".h5")) continue;
+      add(f);
+    }
   const std::string pvd = read_file(a / "run.pvd");
   const std::regex file_attr("file=\"([^\"]+)\"");
   for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), file_attr);
        it != std::sregex_iterator(); ++it)
-    files.push_back((*it)[1]);
+    add((*it)[1]);
+  std::sort(files.begin(), files.end());
   for (const auto& f : files) {
     if (!fs::exists(a / f) || !fs::exists(b / f)) {
-      out += "\n  " + f + ": missing";
+      out += "\n  " + f + ": missing in " + (fs::exists(a / f) ? b : a).string();
       continue;
     }
     if (read_file(a / f) != read_file(b / f)) out += "\n  " + f + ": bytes differ";
   }
   return out;
+}
+
+/// The names output_diff compares (every file but run.json and the checkpoints).
+inline std::size_t compared_files(const fs::path& a) {
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(a)) {
+    const std::string f = e.path().filename().string();
+    n += e.is_regular_file() && f != "run.json" && !f.ends_with(".h5");
+  }
+  return n;
 }
 
 /// Copy a run folder (the restart continues in a copy, so the half run stays as it was).
