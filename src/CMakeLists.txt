@@ -1,6 +1,7 @@
 # One static library per folder; the binary links only the modules that are switched on.
 add_library(lbdem_core STATIC
   core/bandwidth.cpp
+  core/stop.cpp
   scene/common_keys.cpp
   scene/deck.cpp
   scene/geometry.cpp)
@@ -21,7 +22,7 @@ if(LBDEM_WITH_ANALYSIS)
   add_subdirectory(analysis)
 endif()
 
-add_library(lbdem_scene STATIC scene/simulation.cpp scene/restart.cpp scene/schema.cpp scene/modules.cpp
+add_library(lbdem_scene STATIC scene/simulation.cpp scene/restart.cpp scene/run_folder.cpp scene/schema.cpp scene/modules.cpp
   scene/progress.cpp $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/coupled_bench.cpp>
   $<$<BOOL:${LBDEM_WITH_COUPLING}>:scene/channel_bench.cpp>)
 target_link_libraries(lbdem_scene PUBLIC lbdem_core lbdem_io

@@ -40,6 +40,10 @@ if(LBDEM_PYTHON AND LBDEM_WITH_FLUID AND LBDEM_WITH_DEM)
            COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.py
                    $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
   set_tests_properties(test_cli PROPERTIES LABELS unit TIMEOUT 600)
+  add_test(NAME test_faults
+           COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.py
+                   $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/faults)
+  set_tests_properties(test_faults PROPERTIES LABELS unit TIMEOUT 600)
   add_test(NAME test_paper_decks
            COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_paper_decks.py
                    $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR})

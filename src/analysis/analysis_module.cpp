@@ -93,6 +93,7 @@ class AnalysisModule final : public scene::Module {
     write_tables(dir);
     return {};
   }
+  void output_scheduled() override { fp_scheduled_ = fp_rows_.size(); }
   void set_output_dir(const std::filesystem::path& dir) override { out_dir_ = dir; }
   void finish() override {
     if (out_dir_.empty()) return;
@@ -154,6 +155,9 @@ class AnalysisModule final : public scene::Module {
   std::int64_t step_ = 0;  ///< loop steps done
   double next_ = 0;        ///< s, next analysis time (every > 0)
   std::vector<std::string> agg_rows_, dp_rows_, fp_rows_;
+  /// fp_rows_ written by scheduled frames (a checkpoint keeps these: the rows of a forced frame
+  /// at a stop are not the uninterrupted run's)
+  std::size_t fp_scheduled_ = 0;
   BinSums part_, flu_;  ///< window sums: particle v_x; fluid (kFluidValues)
   double U_ = kNaN, dp0_ = kNaN, n_start_ = kNaN, dp_analytic_ = kNaN;
   double ntot_sum_ = 0, dp_sum_ = 0;
@@ -256,6 +260,9 @@ bool AnalysisModule::fluid_present() const {
 
 void AnalysisModule::initialize() {
   dt_loop_ = fluid_module_ ? fluid_module_->dt() : pm_->dt();
+  // An interval at or below the loop step is every loop step (report() says so); kept as an
+  // interval it would not move the next analysis time (1e-20 s against t ~ 1 s).
+  if (c_.every <= dt_loop_) c_.every = 0;
   CrossingConfig cc;
   cc.planes = planes_;
   cc.classes = c_.classes;
@@ -274,6 +281,7 @@ void AnalysisModule::initialize() {
   step_ = 0;
   next_ = 0;
   agg_rows_.clear(), dp_rows_.clear(), fp_rows_.clear();
+  fp_scheduled_ = 0;
   sample(0.0);
   if (c_.every > 0)
     while (next_ <= 0) next_ += c_.every;
@@ -544,8 +552,14 @@ void AnalysisModule::report(Report& r) const {
   r.add("analysis length L/W", L_ / W_, "-");
   r.add("analysis planes", double(planes_.size()), "-");
   const double loop_dt = fluid_module_ ? fluid_module_->dt() : pm_ ? pm_->dt() : 0.0;
-  r.add("analysis interval", c_.every > 0 ? c_.every : loop_dt, "s",
-        c_.every > 0 ? "analysis.every" : "every loop step");
+  const bool every_step = c_.every <= loop_dt;
+  r.add("analysis interval", every_step ? loop_dt : c_.every, "s",
+        every_step ? "every loop step" : "analysis.every");
+  if (c_.every > 0 && every_step)
+    r.warn("analysis.every",
+           fmt::format("{:g} s is not longer than the loop step {:g} s: the analysis runs every "
+                       "loop step",
+                       c_.every, loop_dt));
   if (c_.ideal > 0) r.add("ideal N_tot φV/V_p", c_.ideal, "-", "particles.inject");
   if (c_.reference > 0) r.add("reference N_tot", c_.reference, "-", "analysis.reference_count");
   if (!std::isnan(c_.inlet_u) && c_.every > 0) {
@@ -610,7 +624,9 @@ void AnalysisModule::save(io::State& s) const {
                                   last_.wall_particles, last_.largest_free, last_.singlets});
   s.put(p + "aggregates_rows", agg_rows_);
   s.put(p + "pressure_rows", dp_rows_);
-  s.put(p + "fluid_profile_rows", fp_rows_);
+  s.put(p + "fluid_profile_rows",
+        std::vector<std::string>(fp_rows_.begin(),
+                                 fp_rows_.begin() + static_cast<std::ptrdiff_t>(fp_scheduled_)));
   s.put(p + "particle_sum", part_.sum);
   s.put(p + "particle_count", part_.count);
   s.put(p + "fluid_sum", flu_.sum);
@@ -643,6 +659,7 @@ void AnalysisModule::load(const io::State& s) {
   s.get_into(p + "aggregates_rows", agg_rows_);
   s.get_into(p + "pressure_rows", dp_rows_);
   s.get_into(p + "fluid_profile_rows", fp_rows_);
+  fp_scheduled_ = fp_rows_.size();
   const std::size_t nb = static_cast<std::size_t>(c_.bins);
   part_.sum = s.get<double>(p + "particle_sum", nb);
   part_.count = s.get<std::int64_t>(p + "particle_count", nb);

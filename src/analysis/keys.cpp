@@ -60,7 +60,7 @@ void declare_keys(scene::Schema& s) {
          "steady N_tot of the same scene without adhesion: the normaliser of N̄_tot. Without "
          "it: the ideal φV/V_p when the deck has particles.inject.solid_fraction, else N_tot "
          "at the first analysis step at or after analysis.start")
-      .above(0);
+      .at_least(1);  // a count: below one particle the normalised N̄_tot is meaningless
 }
 
 }  // namespace lbdem::analysis

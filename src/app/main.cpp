@@ -115,6 +115,12 @@ int main(int argc, char** argv) {
     if (*check) return do_check(deck_path, sets, check_restart);
     if (*run) {
       ropt.progress = !quiet;
+      if (run->count("--out") > 0 && ropt.out_dir.empty()) {
+        fmt::print(stderr,
+                   "lbdem: --out: the output folder is empty: give a folder, or leave --out out "
+                   "for out/<deck name>\n");
+        return kExitDeck;
+      }
       const scene::Deck deck = scene::Deck::from_file(deck_path, scene::full_schema(), sets);
       return scene::run(deck, ropt);
     }

@@ -16,6 +16,7 @@
 #include <limits>
 
 #include "lbdem/core/error.hpp"
+#include "lbdem/core/stop.hpp"
 #include "lbdem/coupling/kernels/drag.hpp"
 #include "lbdem/coupling/kernels/filter.hpp"
 #include "lbdem/coupling/kernels/interpolation.hpp"
@@ -112,7 +113,16 @@ class CouplingModule final : public scene::Module {
     if (sigma_width_ > 0) {
       const double v0 = filter_sigma(c_.kernel, 0);
       const double need = sigma_width_ * sigma_width_ / (dx_ * dx_) - v0 * v0;
-      c_.passes = need > 0 ? static_cast<int>(std::ceil(2 * need - 1e-9)) : 0;
+      const double passes = need > 0 ? std::ceil(2 * need - 1e-9) : 0;
+      // The same limit as coupling.filter_passes: σ² = v0² + passes·Δx²/2.
+      constexpr double kMaxPasses = 64;
+      if (!(passes <= kMaxPasses))
+        throw DeckError("coupling.filter_width", sigma_where_,
+                        fmt::format("{:g} m needs {:.6g} filter passes at Δx = {:g} m; the limit "
+                                    "is {:g} passes (filter_width ≤ {:.6g} m)",
+                                    sigma_width_, passes, dx_, kMaxPasses,
+                                    dx_ * std::sqrt(v0 * v0 + kMaxPasses / 2)));
+      c_.passes = static_cast<int>(passes);
     }
   }
 
@@ -243,6 +253,7 @@ class CouplingModule final : public scene::Module {
   std::string paper_case_ = "none";  ///< simulation.paper_case: report the paper's groups
   Config c_;
   double sigma_width_ = 0;
+  std::string sigma_where_;  ///< where coupling.filter_width came from (deck line, --set)
   fluid::FluidPort* port_ = nullptr;
   dem::ParticleModule* pm_ = nullptr;
   std::shared_ptr<FluidForce> force_;
@@ -285,7 +296,7 @@ void CouplingModule::read(const scene::Deck& d) {
   c_.kernel = d.string("coupling.kernel") == "hat" ? Kernel::kHat : Kernel::kPeskin4;
   c_.passes = static_cast<int>(d.integer("coupling.filter_passes"));
   if (d.either("coupling.filter_passes", "coupling.filter_width").second)
-    sigma_width_ = d.real("coupling.filter_width");
+    sigma_width_ = d.real("coupling.filter_width"), sigma_where_ = d.where("coupling.filter_width");
   parse_drag_closure(d.string("coupling.drag"), c_.drag);
   c_.stress = d.boolean("coupling.stress_forces") && c_.fluid_field != "analytic";
   c_.buoyancy = d.boolean("coupling.buoyancy");
@@ -489,6 +500,7 @@ void CouplingModule::develop() {
   port_->fields(rho, u0);
   const long chunk = 100;
   for (develop_steps_ = 0; develop_steps_ < c_.steady_max; develop_steps_ += chunk) {
+    stop_point("the flow's development (coupling.fluid_field = \"steady\")");
     port_->advance(chunk);
     port_->fields(rho, u1);
     double du = 0, um = 0;

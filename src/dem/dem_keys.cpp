@@ -199,7 +199,7 @@ void declare_keys(scene::Schema& s) {
          "section within r of a wall, ≈ d/H in a 2D channel (lbdem check prints the "
          "flux-balance count)")
       .required()
-      .above(0)
+      .at_least(1e-9)  // below, the rate φQ/V_p is subnormal: no particle in any run
       .below(0.74);
   s.real("particles.inject.rate", "1/s", "injection rate instead of the mean-flux rate")
       .above(0)

@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "dem_probe.hpp"
 #include "lbdem/core/error.hpp"
+#include "lbdem/core/stop.hpp"
 #include "lbdem/dem/counter_rng.hpp"
 #include "lbdem/dem/particle_module.hpp"
 #include "lbdem/io/state.hpp"
@@ -151,34 +153,70 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
     if (d.has_value("particles.init.motion") && d.strings("particles.init.motion").size() != n)
       d.fail("particles.init.motion", fmt::format("needs one entry per particle ({})", n));
     r_max = 0, r_min = 1e300;
+    const std::vector<double>* vel =
+        d.has_value("particles.init.velocities") ? &d.reals("particles.init.velocities") : nullptr;
+    const std::vector<double>* radii =
+        d.has_value("particles.init.radii") ? &d.reals("particles.init.radii") : nullptr;
+    const std::vector<std::string>* motion =
+        d.has_value("particles.init.motion") ? &d.strings("particles.init.motion") : nullptr;
+    init_.list.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
       InitialParticle p{};
       for (int a = 0; a < dim; ++a) p.x[a] = pos[i * dim + a];
-      if (d.has_value("particles.init.velocities"))
-        for (int a = 0; a < dim; ++a) p.v[a] = d.reals("particles.init.velocities")[i * dim + a];
-      p.r = d.has_value("particles.init.radii") ? d.reals("particles.init.radii")[i]
-                                                : 0.5 * diameter_;
-      if (d.has_value("particles.init.motion")) {
-        const auto& m = d.strings("particles.init.motion")[i];
+      if (vel)
+        for (int a = 0; a < dim; ++a) p.v[a] = (*vel)[i * dim + a];
+      p.r = radii ? (*radii)[i] : 0.5 * diameter_;
+      if (motion) {
+        const auto& m = (*motion)[i];
         p.flags = m == "frozen" ? kFrozen : m == "driven" ? kDriven : 0;
       }
       if (!g.inside(p.x[0], p.x[1], p.x[2]))
         d.fail("particles.init.positions",
                fmt::format("particle {} at ({:g}, {:g}, {:g}) m is outside the domain", i, p.x[0],
                            p.x[1], p.x[2]));
-      for (std::size_t j = 0; j < init_.list.size(); ++j) {
-        const auto& q = init_.list[j];
-        const Real dx = p.x[0] - q.x[0], dy = p.x[1] - q.x[1], dz = p.x[2] - q.x[2];
-        const Real dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-        if (dist < p.r + q.r && !d.boolean("particles.init.allow_overlap"))
-          d.fail("particles.init.positions",
-                 fmt::format("particles {} and {} overlap by {:g} m (distance {:g} m < r_i + r_j "
-                             "= {:g} m); initial particles must not overlap",
-                             j, i, p.r + q.r - dist, dist, p.r + q.r));
-      }
       r_max = std::max(r_max, p.r), r_min = std::min(r_min, p.r);
       v_list = std::max(v_list, std::sqrt(p.v[0] * p.v[0] + p.v[1] * p.v[1] + p.v[2] * p.v[2]));
       init_.list.push_back(p);
+    }
+    if (!d.boolean("particles.init.allow_overlap")) {
+      // Overlap check on a hashed grid of cell 2 r_max (O(N), not O(N²)): the first particle i
+      // that overlaps an earlier one, with the lowest such j, as a pairwise scan would name.
+      const Real cell = std::max<Real>(2 * r_max, 1e-300);
+      auto coord = [&](Real x) { return static_cast<std::int64_t>(std::floor(x / cell)); };
+      auto key = [](std::int64_t a, std::int64_t b, std::int64_t c) {
+        return static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ULL ^
+               static_cast<std::uint64_t>(b) * 0xC2B2AE3D27D4EB4FULL ^
+               static_cast<std::uint64_t>(c) * 0x165667B19E3779F9ULL;
+      };
+      std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+      grid.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto& p = init_.list[i];
+        const std::int64_t c[3] = {coord(p.x[0]), coord(p.x[1]), coord(p.x[2])};
+        std::size_t first = n;
+        for (std::int64_t ox = -1; ox <= 1; ++ox)
+          for (std::int64_t oy = -1; oy <= 1; ++oy)
+            for (std::int64_t oz = (dim == 3 ? -1 : 0); oz <= (dim == 3 ? 1 : 0); ++oz) {
+              const auto it = grid.find(key(c[0] + ox, c[1] + oy, c[2] + oz));
+              if (it == grid.end()) continue;
+              for (const std::uint32_t j : it->second) {
+                const auto& q = init_.list[j];
+                const Real dx = p.x[0] - q.x[0], dy = p.x[1] - q.x[1], dz = p.x[2] - q.x[2];
+                if (dx * dx + dy * dy + dz * dz < (p.r + q.r) * (p.r + q.r))
+                  first = std::min<std::size_t>(first, j);
+              }
+            }
+        if (first < n) {
+          const auto& q = init_.list[first];
+          const Real dx = p.x[0] - q.x[0], dy = p.x[1] - q.x[1], dz = p.x[2] - q.x[2];
+          const Real dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+          d.fail("particles.init.positions",
+                 fmt::format("particles {} and {} overlap by {:g} m (distance {:g} m < r_i + "
+                             "r_j = {:g} m); initial particles must not overlap",
+                             first, i, p.r + q.r - dist, dist, p.r + q.r));
+        }
+        grid[key(c[0], c[1], c[2])].push_back(static_cast<std::uint32_t>(i));
+      }
     }
     if (n == 0) r_min = r_max = 0.5 * diameter_;
   }
@@ -400,6 +438,7 @@ void ParticleModule::generate(std::vector<InitialParticle>& out) const {
       return std::clamp(static_cast<long>((x[k] - lo[k]) / (hi[k] - lo[k]) * nc[k]), 0L, nc[k] - 1);
     };
     for (long long i = 0; i < n; ++i) {
+      if (i % 1024 == 0) stop_point("the particles' placement");
       InitialParticle q{};
       q.r = radius_of(static_cast<std::size_t>(i));
       bool placed = false;

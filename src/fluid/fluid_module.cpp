@@ -73,6 +73,10 @@ class FluidModule final : public scene::Module, public FluidPort {
   scene::Role role() const override { return scene::Role::kFluid; }
 
   void initialize() override {
+    // The box's fluid flags (the coupling's view): allocated here, not by the constructor, so
+    // that `lbdem check` of a huge grid costs nothing.
+    box_fluid_.resize(std::size_t(c_.n[0]) * c_.n[1] * c_.n[2]);
+    for (std::size_t b = 0; b < box_fluid_.size(); ++b) box_fluid_[b] = section_[b / c_.n[0]];
     SolverSetup s;
     s.n = c_.n;
     s.periodic = geom_.periodic;
@@ -538,8 +542,6 @@ void FluidModule<L>::build_section() {
   for (auto s : section_) n += s;
   any_solid_ = n != Index(section_.size());
   fluid_nodes_ = n * c_.n[0];
-  box_fluid_.resize(std::size_t(c_.n[0]) * ny * nz);
-  for (std::size_t b = 0; b < box_fluid_.size(); ++b) box_fluid_[b] = section_[b / c_.n[0]];
 }
 
 template <class L>
@@ -688,7 +690,17 @@ void FluidModule<L>::report(Report& r) const {
     const double drho = analytic_dp() / kCs2;  // Δp/(ρ c_s²), physics.md §1.2
     r.add("density variation", drho, "-", "Δp/(ρ c_s²) carried by the pressure drop");
     r.add("pressure drop (analytic)", analytic_dp() * units_.pressure(), "Pa");
-    if (drho > 0.01)
+    // The developed flow carries ρ from rho_out at the outlet to rho_out + δρ at the inlet:
+    // beyond the watchdog's bound the run would be stopped at its first check.
+    const double dev = std::max(std::abs(c.rho_out + drho - 1), std::abs(c.rho_out - 1));
+    if (dev > c.watchdog_rho)
+      r.refuse("fluid.tau",
+               fmt::format("the pressure drop needs a density variation of {:.3g} % (ρ/ρ_f − 1 "
+                           "up to {:.3g} at the inlet), beyond fluid.watchdog_density = {:g}: "
+                           "the watchdog would stop the run; lower fluid.tau (δρ/ρ ∝ (τ−½)²), "
+                           "shorten geometry.length or raise geometry.cells_across",
+                           100 * drho, dev, c.watchdog_rho));
+    else if (drho > 0.01)
       r.warn("fluid.tau",
              fmt::format("the pressure drop needs a density variation of {:.2g} % (> 1 %): the "
                          "flow is too compressible; lower fluid.tau (δρ/ρ ∝ (τ−½)²) or shorten "

@@ -289,19 +289,6 @@ herr_t visit_object(hid_t root, const char* cname, const Info* info, void* data)
   return 0;
 }
 
-void fsync_file(const fs::path& p, const fs::path& target) {
-  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    throw std::runtime_error("cannot write checkpoint '" + target.string() + "': reopen of '" +
-                             p.string() + "': " + std::strerror(errno));
-  const int r = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (r != 0)
-    throw std::runtime_error("cannot write checkpoint '" + target.string() +
-                             "': fsync: " + std::strerror(err));
-}
-
 Id open_for_reading(const fs::path& path) {
   quiet_hdf5();
   std::error_code ec;
@@ -370,35 +357,57 @@ void write_checkpoint(const fs::path& path, const State& s) {
   const fs::path tmp = fs::path(path.string() + ".tmp");
   std::error_code ec;
   fs::remove(tmp, ec);  // a leftover of a crash while writing
+  // HDF5 builds the file in memory (the core driver, no backing store) and we write its image
+  // ourselves: a full disk or a failing device is then an error of our write(2), and HDF5 never
+  // holds a half-written file open (it used to close it again at exit, and crash there).
+  std::vector<char> image;
   {
-    Id fid(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!fid.ok()) write_fail(path, "cannot create '" + tmp.string() + "'");
-    try {
-      Id lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-      H5Pset_create_intermediate_group(lcpl.get(), 1);
-      write_i64_attr(fid.get(), kFormatAttr, kCheckpointFormat, path);
-      write_string_attr(fid.get(), kVersionAttr, LBDEM_VERSION, path);
-      for (const auto& [name, entry] : s.entries()) {
-        if (name.empty() || name.front() == '/' || name.back() == '/' ||
-            name.find("//") != std::string::npos)
-          throw std::runtime_error("cannot write checkpoint '" + path.string() +
-                                   "': invalid entry name '" + name + "'");
-        std::visit([&](const auto& v) { write_entry(fid.get(), lcpl.get(), name, v, path); },
-                   entry);
-      }
-      if (H5Fflush(fid.get(), H5F_SCOPE_GLOBAL) < 0) write_fail(path, "flush");
-      if (!fid.close()) write_fail(path, "close");
-    } catch (...) {
-      fid.close();
-      fs::remove(tmp, ec);
-      throw;
+    Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+    if (!fapl.ok() || H5Pset_fapl_core(fapl.get(), std::size_t{1} << 24, 0) < 0)
+      write_fail(path, "cannot set up the in-memory file");
+    Id fid(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+    if (!fid.ok()) write_fail(path, "cannot create the in-memory file");
+    Id lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+    H5Pset_create_intermediate_group(lcpl.get(), 1);
+    write_i64_attr(fid.get(), kFormatAttr, kCheckpointFormat, path);
+    write_string_attr(fid.get(), kVersionAttr, LBDEM_VERSION, path);
+    for (const auto& [name, entry] : s.entries()) {
+      if (name.empty() || name.front() == '/' || name.back() == '/' ||
+          name.find("//") != std::string::npos)
+        throw std::runtime_error("cannot write checkpoint '" + path.string() +
+                                 "': invalid entry name '" + name + "'");
+      std::visit([&](const auto& v) { write_entry(fid.get(), lcpl.get(), name, v, path); }, entry);
     }
+    if (H5Fflush(fid.get(), H5F_SCOPE_GLOBAL) < 0) write_fail(path, "flush");
+    const ssize_t size = H5Fget_file_image(fid.get(), nullptr, 0);
+    if (size <= 0) write_fail(path, "cannot take the file image");
+    image.resize(static_cast<std::size_t>(size));
+    if (H5Fget_file_image(fid.get(), image.data(), image.size()) != size)
+      write_fail(path, "cannot take the file image");
+    if (!fid.close()) write_fail(path, "close");
   }
-  try {
-    fsync_file(tmp, path);
-  } catch (...) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw std::runtime_error("cannot write checkpoint '" + path.string() + "': cannot create '" +
+                             tmp.string() + "': " + std::strerror(errno));
+  auto fail_fd = [&](const char* what, int err) {
+    ::close(fd);
     fs::remove(tmp, ec);
-    throw;
+    throw std::runtime_error("cannot write checkpoint '" + path.string() + "': " + what + " of '" +
+                             tmp.string() + "' failed: " + std::strerror(err));
+  };
+  for (std::size_t done = 0; done < image.size();) {
+    const ssize_t n = ::write(fd, image.data() + done, image.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail_fd("write", n < 0 ? errno : ENOSPC);
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) fail_fd("fsync", errno);
+  if (::close(fd) != 0) {
+    const int err = errno;
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot write checkpoint '" + path.string() + "': close of '" +
+                             tmp.string() + "' failed: " + std::strerror(err));
   }
   fs::rename(tmp, path, ec);
   if (ec) {
@@ -407,10 +416,10 @@ void write_checkpoint(const fs::path& path, const State& s) {
                              tmp.string() + "' failed: " + ec.message());
   }
   const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd >= 0) {  // make the rename durable (best effort)
-    (void)::fsync(fd);
-    ::close(fd);
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {  // make the rename durable (best effort)
+    (void)::fsync(dfd);
+    ::close(dfd);
   }
 }
 

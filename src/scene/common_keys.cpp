@@ -52,8 +52,9 @@ void declare_common_keys(Schema& s) {
   s.boolean("output.checkpoint_at_end", "write a checkpoint when the run reaches its end")
       .fallback(true);
   s.string("output.checkpoint_file",
-           "checkpoint file name in the output folder; each checkpoint replaces the previous "
-           "one atomically (continue with lbdem run DECK --restart FILE)")
+           "checkpoint file name in the output folder: a plain name ending in .h5 that no other "
+           "output of the run has; each checkpoint replaces the previous one atomically "
+           "(continue with lbdem run DECK --restart FILE)")
       .fallback(std::string("checkpoint.h5"));
   declare_geometry_keys(s);
 }

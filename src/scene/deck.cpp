@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -253,6 +254,8 @@ struct Parser {
   std::string at(const toml::node& n, const std::string& key) const {
     auto it = from_override.find(key);
     if (it != from_override.end() && it->second) return "--set";
+    // A node without a source line was made by --set (a table a --set key created on its way).
+    if (n.source().begin.line == 0) return "--set";
     return fmt::format("{}:{}", file, n.source().begin.line);
   }
 
@@ -373,6 +376,9 @@ void apply_override(toml::table& root, const std::string& kv,
     throw DeckError(kv, "--set", "expected key=value, e.g. --set fluid.tau=0.8");
   const std::string key = kv.substr(0, eq);
   const std::string val = kv.substr(eq + 1);
+  if (kv.find_first_of("\n\r") != std::string::npos)
+    throw DeckError(key.substr(0, key.find_first_of("\n\r")), "--set",
+                    "the value contains a line break: give one value on one line");
   // Parse the value as TOML; a bare word becomes a string.
   toml::table parsed;
   try {
@@ -449,11 +455,24 @@ Deck Deck::from_string(std::string_view text, const Schema& schema,
 
 Deck Deck::from_file(const std::filesystem::path& path, const Schema& schema,
                      const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw DeckError(path.string(), "file", "cannot open deck file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return from_string(ss.str(), schema, overrides, path.string());
+  // Read at most kMaxDeckBytes (a deck listing 10⁶ particles is ~50 MB): /dev/zero or a
+  // runaway pipe is refused instead of read until memory runs out.
+  constexpr std::size_t kMaxDeckBytes = std::size_t{256} << 20;
+  std::string text;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    const auto n = static_cast<std::size_t>(in.gcount());
+    if (std::memchr(buf, 0, n))
+      throw DeckError(path.string(), "file", "the deck holds NUL bytes: not a TOML text file");
+    text.append(buf, n);
+    if (text.size() > kMaxDeckBytes)
+      throw DeckError(
+          path.string(), "file",
+          fmt::format("the deck is larger than {} MiB: not a deck file", kMaxDeckBytes >> 20));
+  }
+  return from_string(text, schema, overrides, path.string());
 }
 
 // ---------------------------------------------------------------- Deck access

@@ -2,12 +2,16 @@
 // checkpoint written by another deck, `lbdem check --restart`, and the SIGINT/SIGTERM flag.
 #include "restart.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <sstream>
 #include <vector>
 
+#include "lbdem/core/stop.hpp"
 #include "lbdem/io/checkpoint.hpp"
 #include "lbdem/scene/simulation.hpp"
 
@@ -73,10 +77,38 @@ std::string hex(std::uint64_t v) {
   return fmt::format("{:016x}", v);
 }
 
-volatile std::sig_atomic_t g_stop_signal = 0;
+/// What the handler writes over run.json when a second signal ends the process: prepared
+/// beforehand (the handler only calls async-signal-safe open/write/rename). Never freed: one
+/// per run, and the handler may be reading the previous one.
+struct KillRecord {
+  std::string path, tmp, text;
+};
+std::atomic<const KillRecord*> g_kill_record{nullptr};
 
 extern "C" void on_stop_signal(int signo) {
-  g_stop_signal = signo;
+  if (stop_signal() == 0) {  // the first: the loop stops after its step
+    set_stop_signal(signo);
+    return;
+  }
+  // The second: the user does not want to wait. run.json says so; then the default action.
+  if (const KillRecord* k = g_kill_record.load()) {
+    const int fd = ::open(k->tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd >= 0) {
+      std::size_t done = 0;
+      while (done < k->text.size()) {
+        const ssize_t n = ::write(fd, k->text.data() + done, k->text.size() - done);
+        if (n <= 0) break;
+        done += static_cast<std::size_t>(n);
+      }
+      ::close(fd);
+      if (done == k->text.size())
+        ::rename(k->tmp.c_str(), k->path.c_str());
+      else
+        ::unlink(k->tmp.c_str());
+    }
+  }
+  std::signal(signo, SIG_DFL);
+  std::raise(signo);
 }
 
 }  // namespace
@@ -161,14 +193,15 @@ long checkpoint_step(const io::State& s) {
 }
 
 StopSignals::StopSignals() {
-  g_stop_signal = 0;
+  set_stop_signal(0);
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
-  // SA_RESTART: interrupted writes continue, the loop looks at the flag. SA_RESETHAND: a
-  // second signal finds the default action and ends the process at once (a user who does not
-  // want to wait for the step and the checkpoint presses Ctrl-C twice).
-  sa.sa_flags = SA_RESTART | SA_RESETHAND;
+  // SA_RESTART: interrupted writes continue, the loop looks at the flag. A second signal ends
+  // the process at once by the default action (a user who does not want to wait for the step
+  // and the checkpoint presses Ctrl-C twice), after run.json says so. Installed whatever the
+  // inherited disposition: a background job started with SIGINT ignored still stops on it.
+  sa.sa_flags = SA_RESTART;
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
 }
@@ -176,10 +209,22 @@ StopSignals::StopSignals() {
 StopSignals::~StopSignals() {
   sigaction(SIGINT, &old_int_, nullptr);
   sigaction(SIGTERM, &old_term_, nullptr);
+  g_kill_record.store(nullptr);
+}
+
+void set_kill_record(const std::filesystem::path& run_json, std::string text) {
+  if (text.empty()) {
+    g_kill_record.store(nullptr);
+    return;
+  }
+  const std::string tmp =
+      (run_json.parent_path() / fmt::format(".{}.tmp.{}", run_json.filename().string(), ::getpid()))
+          .string();
+  g_kill_record.store(new KillRecord{run_json.string(), tmp, std::move(text)});
 }
 
 int StopSignals::received() {
-  return g_stop_signal;
+  return stop_signal();
 }
 
 }  // namespace detail

@@ -22,8 +22,12 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
 long checkpoint_step(const io::State& s);
 
 /// SIGINT and SIGTERM set a flag (nothing else happens in the handler) while one of these
-/// lives; a second signal ends the process (default action); the previous handlers come back
-/// when it goes.
+/// lives; a second signal writes the kill record (set_kill_record) and ends the process by the
+/// default action; the previous handlers come back when it goes.
+/// run.json as a second signal leaves it ("" clears it): written by the handler before the
+/// process dies, so that the folder does not say "running" after the run ended.
+void set_kill_record(const std::filesystem::path& run_json, std::string text);
+
 class StopSignals {
  public:
   StopSignals();

@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "lbdem/core/error.hpp"
+#include "lbdem/core/stop.hpp"
 #include "lbdem/io/atomic_file.hpp"
 #include "lbdem/io/checkpoint.hpp"
 #include "lbdem/io/series.hpp"
@@ -27,6 +28,7 @@
 #include "lbdem/scene/progress.hpp"
 #include "lbdem/scene/registry.hpp"
 #include "restart.hpp"
+#include "run_folder.hpp"
 
 namespace lbdem::scene {
 
@@ -95,19 +97,69 @@ Scene build_scene(const Deck& deck) {
   if (!deck.boolean("output.vtk")) s.frame_every = 0;
   s.series_every =
       deck.has_value("output.series_every") ? deck.real("output.series_every") : end / 100;
+
+  // Checkpoints: every checkpoint_every loop steps (output.checkpoint_every is rounded to
+  // steps in floating point first: an interval beyond the run's end is none before the end).
+  const auto [has_ck_every, has_ck_steps] =
+      deck.either("output.checkpoint_every", "output.checkpoint_steps");
+  if (has_ck_steps) {
+    s.checkpoint_every = deck.integer("output.checkpoint_steps");
+  } else if (has_ck_every) {
+    const double n = std::round(deck.real("output.checkpoint_every") / s.dt);
+    s.checkpoint_every = n > double(s.steps) ? 0 : std::max<long>(1, static_cast<long>(n));
+  }
+  const std::string& ck = deck.string("output.checkpoint_file");
+  if (const std::string why = detail::checkpoint_name_problem(ck); !why.empty())
+    deck.fail("output.checkpoint_file", fmt::format("\"{}\" {}", ck, why));
   return s;
 }
 
 namespace {
+
+/// `check` and `run` refuse a deck whose memory estimate is above this fraction of what the
+/// process may use (the rest: the libraries, the output buffers, the checkpoint's copy).
+constexpr double kMemoryFraction = 0.8;
 
 void add_loop_report(const Scene& s, Report& r) {
   r.add("loop step", s.dt, "s", s.fluid ? "fluid step" : "particle step");
   if (s.fluid && s.particles) r.add("particle sub-steps per fluid step", double(s.n_sub), "-");
   r.add("steps", double(s.steps), "-");
   r.add("simulated time", double(s.steps) * s.dt, "s");
-  double mem = 0;
-  for (Module* m : s.all()) mem += m->memory_bytes();
+  double mem = 0, largest = 0;
+  const Module* big = nullptr;
+  for (Module* m : s.all()) {
+    mem += m->memory_bytes();
+    if (m->memory_bytes() > largest) largest = m->memory_bytes(), big = m;
+  }
   r.add("memory estimate", mem / double(1 << 20), "MiB");
+  std::string limit_name;
+  const double limit = detail::memory_limit(&limit_name);
+  if (limit > 0) {
+    r.add("memory limit", limit / double(1 << 20), "MiB", limit_name);
+    if (mem > kMemoryFraction * limit) {
+      const bool fluid = big && big->role() == Role::kFluid;
+      r.refuse(fluid ? "geometry.cells_across" : "particles",
+               fmt::format("the run needs about {:.6g} MiB, more than {:g} % of the {:.6g} MiB "
+                           "this process may use ({}); the largest part is the {} ({:.6g} MiB): "
+                           "{}",
+                           mem / double(1 << 20), 100 * kMemoryFraction, limit / double(1 << 20),
+                           limit_name, big ? big->name() : "?", largest / double(1 << 20),
+                           fluid ? "lower geometry.cells_across (nodes ∝ cells_across^D) or "
+                                   "geometry.length"
+                                 : "fewer particles (particles.init.count, particles.inject)"));
+    }
+  }
+}
+
+/// Loop-level warnings that need the deck: keys of one module judged against the run's length.
+void add_loop_diagnostics(const Deck& deck, const Scene& s, Report& r) {
+  const double end = double(s.steps) * s.dt;
+  if (s.analysis && deck.real("analysis.start") >= end)
+    r.warn("analysis.start",
+           fmt::format("{:g} s is not before the end of the run ({:g} s): no crossing, profile "
+                       "or N_tot mean is collected; lower analysis.start or raise "
+                       "simulation.end_time",
+                       deck.real("analysis.start"), end));
 }
 
 std::string derived_json(const Report& r) {
@@ -145,6 +197,7 @@ struct RunState {
   std::string status = "running";
   std::string message;
   long step = 0;
+  long start_step = 0;  ///< the step this run started from (the checkpoint's; 0: a fresh run)
   double wall_s = 0;
   double cell_updates = 0;
   int threads = 1;
@@ -164,9 +217,9 @@ void write_run_json(const std::filesystem::path& dir, const Deck& deck, const Re
   j += fmt::format("  \"diagnostics\": {},\n", diagnostics_json(report));
   j += fmt::format("  \"results\": {},\n", values_json(st.results));
   j += fmt::format(
-      "  \"timings\": {{\"wall_s\": {}, \"steps\": {}, \"planned_steps\": {}, \"dt\": {}, "
-      "\"cell_updates\": {}, \"mlups\": {}, \"threads\": {}}},\n",
-      json_number(st.wall_s), st.step, scene.steps, json_number(scene.dt),
+      "  \"timings\": {{\"wall_s\": {}, \"steps\": {}, \"planned_steps\": {}, \"start_step\": {}, "
+      "\"dt\": {}, \"cell_updates\": {}, \"mlups\": {}, \"threads\": {}}},\n",
+      json_number(st.wall_s), st.step, scene.steps, st.start_step, json_number(scene.dt),
       json_number(st.cell_updates), json_number(mlups), st.threads);
   j += fmt::format(
       "  \"versions\": {{\"lbdem\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": {}, "
@@ -176,6 +229,15 @@ void write_run_json(const std::filesystem::path& dir, const Deck& deck, const Re
       EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION);
   j += "}\n";
   io::write_atomically(dir / "run.json", j);
+  // What run.json says if a second SIGINT/SIGTERM ends the process during the run.
+  std::string killed;
+  if (st.status == "running") {
+    killed = j;
+    const std::string from = "\"status\": \"running\"";
+    killed.replace(killed.find(from), from.size(),
+                   "\"status\": \"failed: killed by a second SIGINT/SIGTERM\"");
+  }
+  detail::set_kill_record(dir / "run.json", std::move(killed));
 }
 
 void print_report(const Report& r, std::FILE* f) {
@@ -197,6 +259,7 @@ Report check(const Deck& deck) {
   Report r;
   for (Module* m : s.all()) m->report(r);
   add_loop_report(s, r);
+  add_loop_diagnostics(deck, s, r);
   return r;
 }
 
@@ -241,10 +304,20 @@ double next_after(double t, double every) {
 }  // namespace
 
 int run(const Deck& deck, const RunOptions& opt) {
+  namespace fs = std::filesystem;
+  // From here on SIGINT/SIGTERM only set a flag: the long loops of set-up and the time loop
+  // read it (a stop before the first step ends the run with exit code 5 and no checkpoint).
+  detail::StopSignals signals;
   Scene scene = build_scene(deck);
   Report report;
   for (Module* m : scene.all()) m->report(report);
   add_loop_report(scene, report);
+  add_loop_diagnostics(deck, scene, report);
+  if (opt.threads > 0 && opt.threads > omp_get_num_procs())
+    report.warn("--threads",
+                fmt::format("{} threads on {} processors: the threads share cores, the run is "
+                            "slower than with --threads {} (the results are the same)",
+                            opt.threads, omp_get_num_procs(), omp_get_num_procs()));
   if (opt.progress) {
     print_report(report, stdout);
   } else {  // quiet: only what needs attention
@@ -291,185 +364,251 @@ int run(const Deck& deck, const RunOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   RunState st;
   st.threads = omp_get_max_threads();
-  const std::filesystem::path dir =
-      opt.out_dir.empty() ? std::filesystem::path("out") / deck.source().stem() : opt.out_dir;
-  std::filesystem::create_directories(dir);
+  st.start_step = st.step = step0;
+  const fs::path dir = opt.out_dir.empty() ? fs::path("out") / deck.source().stem() : opt.out_dir;
+  fs::create_directories(dir);
+  const fs::path ck_path = dir / deck.string("output.checkpoint_file");
+  for (const std::string& f : detail::remove_stale_temporaries(dir))
+    fmt::print(stderr, "lbdem: removed '{}' in {}: a temporary file of a process that was killed\n",
+               f, dir.string());
   io::write_atomically(dir / "deck.resolved.toml", deck.to_toml());
   write_run_json(dir, deck, report, scene, st);
-
-  for (Module* m : scene.all()) m->set_output_dir(dir);
-  scene.initialize();
 
   io::PvdSeries pvd(dir / "run.pvd");
   io::CsvSeries csv(dir / "series.csv");
   LoopState ls;
-  if (restart) {
-    try {
-      // Same order as initialize(): the fluid and the particles, then the coupling, then the
-      // analysis (a module's load may read what an earlier one restored).
-      for (Module* m :
-           {scene.fluid.get(), scene.particles.get(), scene.coupling.get(), scene.analysis.get()})
-        if (m) m->load(ck);
-      csv.load(ck, "loop/");
-      pvd.load(ck, "loop/");
-      const auto& lf = ck.get<std::int64_t>("loop/frame", 1);
-      const auto& nx = ck.get<double>("loop/next", 4);  // next frame, next series, intervals
-      ls.frame = ls.sched_frame = static_cast<long>(lf[0]);
-      ls.sched_pvd = pvd.size();
-      ls.sched_rows = csv.rows();
-      ls.next_frame = same_bits(nx[2], scene.frame_every) ? nx[0]
-                      : scene.frame_every > 0
-                          ? next_after(double(step0) * scene.dt, scene.frame_every)
-                          : 0;
-      ls.next_series = same_bits(nx[3], scene.series_every) ? nx[1]
-                       : scene.series_every > 0
-                           ? next_after(double(step0) * scene.dt, scene.series_every)
-                           : 0;
-      ls.wall_before = ck.scalar("loop/wall_s");
-    } catch (const io::StateError& e) {
-      fmt::print(stderr, "lbdem: cannot restart from '{}': {}\n", opt.restart.string(), e.what());
-      return kExitDeck;
-    }
-    ck = io::State{};  // the modules hold their copies now
-  }
-
-  auto write_frame = [&](double t, bool scheduled) {
-    // Fluid first: ParaView numbers the blocks in the order the parts first appear. The
-    // analysis rewrites its tables (no frame files).
-    for (Module* m : {scene.fluid.get(), scene.particles.get(), scene.analysis.get()}) {
-      if (!m) continue;
-      for (const auto& file : m->write_frame(dir, ls.frame))
-        pvd.add(t, m == scene.fluid.get() ? 0 : 1, file, m->name());
-    }
-    pvd.write();
-    ++ls.frame;
-    if (scheduled) ls.sched_frame = ls.frame, ls.sched_pvd = pvd.size();
-  };
-  auto add_series = [&](long step, double t, bool scheduled) {
-    NamedValues row{{"step", double(step)}, {"time", t}};
-    for (Module* m : scene.all()) m->series(row);
-    csv.add(row);
-    if (scheduled) ls.sched_rows = csv.rows();
-  };
-
-  double cell_updates_per_step = 0;
-  for (Module* m : scene.all()) cell_updates_per_step += m->cell_updates_per_step();
-
-  // Checkpoints: every ck_every loop steps (output.checkpoint_every is rounded to steps), at
-  // the end, and on SIGINT/SIGTERM.
-  const auto [has_ck_every, has_ck_steps] =
-      deck.either("output.checkpoint_every", "output.checkpoint_steps");
-  const long ck_every =
-      has_ck_steps ? static_cast<long>(deck.integer("output.checkpoint_steps"))
-      : has_ck_every
-          ? std::max<long>(1, std::lround(deck.real("output.checkpoint_every") / scene.dt))
-          : 0;
-  const bool ck_at_end = deck.boolean("output.checkpoint_at_end");
-  const std::filesystem::path ck_path = dir / deck.string("output.checkpoint_file");
   const auto t0 = Clock::now();
   auto wall = [&] {
     return ls.wall_before + std::chrono::duration<double>(Clock::now() - t0).count();
   };
-  auto write_checkpoint = [&](long step) {
-    io::State s;
-    for (Module* m : scene.all()) m->save(s);
-    s.put_scalar("loop/step", std::int64_t{step});
-    s.put_scalar("loop/time", double(step) * scene.dt);
-    s.put("loop/frame", std::vector<std::int64_t>{ls.sched_frame});
-    s.put("loop/next", std::vector<double>{ls.next_frame, ls.next_series, scene.frame_every,
-                                           scene.series_every});
-    s.put_scalar("loop/wall_s", wall());
-    csv.save(s, "loop/", ls.sched_rows);
-    pvd.save(s, "loop/", ls.sched_pvd);
-    detail::put_meta(s, deck);
-    io::write_checkpoint(ck_path, s);
-  };
-
-  const long watchdog_every = deck.integer("simulation.watchdog_every");
-  Progress progress(opt.progress, scene.steps);
-  detail::StopSignals signals;
-  if (!restart) {
-    ls.next_frame = scene.frame_every, ls.next_series = scene.series_every;
-    if (scene.frame_every > 0) write_frame(0, true);
-    add_series(0, 0, true);
-  }
-  csv.write();
-  if (restart && (pvd.size() > 0 || scene.frame_every > 0)) pvd.write();  // drop later frames
-  int stop_signal = 0;
-  try {
-    for (long step = step0 + 1; step <= scene.steps; ++step) {
-      scene.step();
-      st.step = step;
-      const double t = double(step) * scene.dt;
-      const bool last = step == scene.steps;
-      if (step % watchdog_every == 0 || last)
-        for (Module* m : scene.all()) m->check_health(step);
-      stop_signal = detail::StopSignals::received();
-      if (step == opt.stop_after_step) stop_signal = SIGTERM;
-      const bool stop = stop_signal != 0 && !last;
-      if (scene.series_every > 0 && t >= ls.next_series * (1 - 1e-12)) {
-        add_series(step, t, true);
-        ls.next_series += scene.series_every;
-        if (csv.rows() % 20 == 0) csv.write();
-      } else if (scene.series_every > 0 && (last || stop)) {
-        add_series(step, t, false);
-      }
-      const bool frame_due = scene.frame_every > 0 && t >= ls.next_frame * (1 - 1e-12);
-      if (frame_due || (scene.frame_every > 0 && (last || stop))) {
-        write_frame(t, frame_due);
-        csv.write();
-        if (frame_due) ls.next_frame += scene.frame_every;
-      }
-      st.wall_s = wall();
-      st.cell_updates = cell_updates_per_step * double(step);
-      if (stop || (ck_every > 0 && step % ck_every == 0) || (last && ck_at_end)) {
-        csv.write();
-        write_checkpoint(step);
-      }
-      if (stop) break;
-      std::string note;
-      for (Module* m : scene.all()) {
-        const std::string n = m->progress_note();
-        if (!n.empty()) note += (note.empty() ? "" : " ") + n;
-      }
-      progress.update(step, t, st.wall_s, st.cell_updates, note, &scene);
-    }
-  } catch (const WatchdogError& e) {
-    progress.finish();
-    st.status = "watchdog";
-    st.message = e.what();
+  // run.json always ends with the run's status: on any failure below it says which.
+  auto final_json = [&](std::string status, std::string message) {
+    st.status = std::move(status);
+    st.message = std::move(message);
     st.wall_s = wall();
-    fmt::print(stderr, "lbdem: watchdog: {}\n", e.what());
     try {
-      write_frame(double(st.step) * scene.dt, false);
-      fmt::print(stderr, "lbdem: last snapshot written to {} (frame {})\n", dir.string(),
-                 ls.frame - 1);
-    } catch (const std::exception& w) {
-      fmt::print(stderr, "lbdem: could not write the last snapshot: {}\n", w.what());
+      write_run_json(dir, deck, report, scene, st);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "lbdem: could not write {}: {}\n", (dir / "run.json").string(), e.what());
+    }
+  };
+  Progress progress(opt.progress, scene.steps);
+  try {
+    for (Module* m : scene.all()) m->set_output_dir(dir);
+    scene.initialize();
+    if (restart) {
+      try {
+        // Same order as initialize(): the fluid and the particles, then the coupling, then the
+        // analysis (a module's load may read what an earlier one restored).
+        for (Module* m :
+             {scene.fluid.get(), scene.particles.get(), scene.coupling.get(), scene.analysis.get()})
+          if (m) m->load(ck);
+        csv.load(ck, "loop/");
+        pvd.load(ck, "loop/");
+        const auto& lf = ck.get<std::int64_t>("loop/frame", 1);
+        const auto& nx = ck.get<double>("loop/next", 4);  // next frame, next series, intervals
+        ls.frame = ls.sched_frame = static_cast<long>(lf[0]);
+        ls.next_frame = same_bits(nx[2], scene.frame_every) ? nx[0]
+                        : scene.frame_every > 0
+                            ? next_after(double(step0) * scene.dt, scene.frame_every)
+                            : 0;
+        ls.next_series = same_bits(nx[3], scene.series_every) ? nx[1]
+                         : scene.series_every > 0
+                             ? next_after(double(step0) * scene.dt, scene.series_every)
+                             : 0;
+        ls.wall_before = ck.scalar("loop/wall_s");
+      } catch (const io::StateError& e) {
+        fmt::print(stderr, "lbdem: cannot restart from '{}': {}\n", opt.restart.string(), e.what());
+        final_json("failed: cannot restart", e.what());
+        return kExitDeck;
+      }
+      ck = io::State{};  // the modules hold their copies now
+      // The frames before the checkpoint: in this folder, or beside the checkpoint (a restart
+      // into another folder links or copies them), else run.pvd cannot list them.
+      const fs::path origin = opt.restart.has_parent_path() ? opt.restart.parent_path() : ".";
+      std::vector<std::string> missing;
+      std::error_code ec;
+      const bool same_folder = fs::equivalent(origin, dir, ec);
+      for (const std::string& f : pvd.files()) {
+        if (fs::exists(dir / f)) continue;
+        if (!same_folder && fs::is_regular_file(origin / f)) {
+          fs::create_hard_link(origin / f, dir / f, ec);
+          if (ec) fs::copy_file(origin / f, dir / f, ec);
+          if (!ec) continue;
+        }
+        missing.push_back(f);
+      }
+      if (!missing.empty()) {
+        pvd.drop_if([&](const std::string& f) {
+          return std::find(missing.begin(), missing.end(), f) != missing.end();
+        });
+        fmt::print(stderr,
+                   "lbdem: warning: {} frame file{} of the run before the checkpoint (e.g. {}) "
+                   "{} neither in {} nor beside the checkpoint: run.pvd lists only the frames "
+                   "that are there\n",
+                   missing.size(), missing.size() == 1 ? "" : "s", missing.front(),
+                   missing.size() == 1 ? "is" : "are", dir.string(), origin.string());
+      }
+      ls.sched_pvd = pvd.size();
+      ls.sched_rows = csv.rows();
+    }
+    stop_point(restart ? "set-up (the restart)" : "set-up");
+
+    // What this run will list; other runs' frames and tables in the folder go (a folder shows
+    // one run: a later frame of an earlier, longer run would otherwise stay in ParaView's view).
+    {
+      std::vector<std::string> keep = pvd.files();
+      keep.insert(keep.end(), {"series.csv", "run.pvd"});
+      if (scene.analysis)
+        keep.insert(keep.end(), {"aggregates.csv", "crossings.csv", "profiles.csv", "pressure.csv",
+                                 "fluid_profile.csv"});
+      const std::vector<std::string> removed = detail::remove_other_outputs(dir, keep);
+      if (!removed.empty())
+        fmt::print(restart ? stdout : stderr,
+                   "lbdem: note: removed {} file{} of {} from {} (e.g. {})\n", removed.size(),
+                   removed.size() == 1 ? "" : "s",
+                   restart ? "the part after the checkpoint" : "an earlier run", dir.string(),
+                   removed.front());
+    }
+
+    auto write_frame = [&](double t, bool scheduled) {
+      // Fluid first: ParaView numbers the blocks in the order the parts first appear. The
+      // analysis rewrites its tables (no frame files).
+      for (Module* m : {scene.fluid.get(), scene.particles.get(), scene.analysis.get()}) {
+        if (!m) continue;
+        for (const auto& file : m->write_frame(dir, ls.frame))
+          pvd.add(t, m == scene.fluid.get() ? 0 : 1, file, m->name());
+        if (scheduled) m->output_scheduled();
+      }
+      pvd.write();
+      ++ls.frame;
+      if (scheduled) ls.sched_frame = ls.frame, ls.sched_pvd = pvd.size();
+    };
+    auto add_series = [&](long step, double t, bool scheduled) {
+      NamedValues row{{"step", double(step)}, {"time", t}};
+      for (Module* m : scene.all()) m->series(row);
+      csv.add(row);
+      if (scheduled) ls.sched_rows = csv.rows();
+    };
+
+    double cell_updates_per_step = 0;
+    for (Module* m : scene.all()) cell_updates_per_step += m->cell_updates_per_step();
+
+    // Checkpoints: every scene.checkpoint_every loop steps, at the end, and on SIGINT/SIGTERM.
+    const long ck_every = scene.checkpoint_every;
+    const bool ck_at_end = deck.boolean("output.checkpoint_at_end");
+    auto write_checkpoint = [&](long step) {
+      io::State s;
+      for (Module* m : scene.all()) m->save(s);
+      s.put_scalar("loop/step", std::int64_t{step});
+      s.put_scalar("loop/time", double(step) * scene.dt);
+      s.put("loop/frame", std::vector<std::int64_t>{ls.sched_frame});
+      s.put("loop/next", std::vector<double>{ls.next_frame, ls.next_series, scene.frame_every,
+                                             scene.series_every});
+      s.put_scalar("loop/wall_s", wall());
+      csv.save(s, "loop/", ls.sched_rows);
+      pvd.save(s, "loop/", ls.sched_pvd);
+      detail::put_meta(s, deck);
+      io::write_checkpoint(ck_path, s);
+    };
+
+    const long watchdog_every = deck.integer("simulation.watchdog_every");
+    if (!restart) {
+      ls.next_frame = scene.frame_every, ls.next_series = scene.series_every;
+      if (scene.frame_every > 0) write_frame(0, true);
+      add_series(0, 0, true);
     }
     csv.write();
+    if (restart && (pvd.size() > 0 || scene.frame_every > 0)) pvd.write();  // drop later frames
+    int stop_signal = 0;
+    try {
+      for (long step = step0 + 1; step <= scene.steps; ++step) {
+        scene.step();
+        st.step = step;
+        const double t = double(step) * scene.dt;
+        const bool last = step == scene.steps;
+        if (step % watchdog_every == 0 || last)
+          for (Module* m : scene.all()) m->check_health(step);
+        stop_signal = detail::StopSignals::received();
+        if (step == opt.stop_after_step) stop_signal = SIGTERM;
+        const bool stop = stop_signal != 0 && !last;
+        if (scene.series_every > 0 && t >= ls.next_series * (1 - 1e-12)) {
+          add_series(step, t, true);
+          ls.next_series += scene.series_every;
+          if (csv.rows() % 20 == 0) csv.write();
+        } else if (scene.series_every > 0 && (last || stop)) {
+          add_series(step, t, false);
+        }
+        const bool frame_due = scene.frame_every > 0 && t >= ls.next_frame * (1 - 1e-12);
+        if (frame_due || (scene.frame_every > 0 && (last || stop))) {
+          write_frame(t, frame_due);
+          csv.write();
+          if (frame_due) ls.next_frame += scene.frame_every;
+        }
+        st.wall_s = wall();
+        st.cell_updates = cell_updates_per_step * double(step);
+        if (stop || (ck_every > 0 && step % ck_every == 0) || (last && ck_at_end)) {
+          csv.write();
+          write_checkpoint(step);
+        }
+        if (stop) break;
+        std::string note;
+        for (Module* m : scene.all()) {
+          const std::string n = m->progress_note();
+          if (!n.empty()) note += (note.empty() ? "" : " ") + n;
+        }
+        progress.update(step, t, st.wall_s, st.cell_updates, note, &scene);
+      }
+    } catch (const WatchdogError& e) {
+      progress.finish();
+      fmt::print(stderr, "lbdem: watchdog: {}\n", e.what());
+      try {
+        write_frame(double(st.step) * scene.dt, false);
+        fmt::print(stderr, "lbdem: last snapshot written to {} (frame {})\n", dir.string(),
+                   ls.frame - 1);
+      } catch (const std::exception& w) {
+        fmt::print(stderr, "lbdem: could not write the last snapshot: {}\n", w.what());
+      }
+      csv.write();
+      for (Module* m : scene.all()) m->finish();
+      final_json("watchdog", e.what());
+      return kExitWatchdog;
+    }
+    progress.finish();
+    csv.write();
     for (Module* m : scene.all()) m->finish();
-    write_run_json(dir, deck, report, scene, st);
-    return kExitWatchdog;
-  }
-  progress.finish();
-  csv.write();
-  for (Module* m : scene.all()) m->finish();
-  st.wall_s = wall();
-  if (stop_signal != 0 && st.step < scene.steps) {
-    st.status = "interrupted";
-    st.message = fmt::format(
-        "stopped by {} after step {} of {} (t = {:.6g} s); checkpoint {}; continue with: lbdem "
-        "run {} --restart {}",
-        stop_signal == SIGINT ? "SIGINT" : "SIGTERM", st.step, scene.steps,
-        double(st.step) * scene.dt, ck_path.string(), deck.source().string(), ck_path.string());
-    write_run_json(dir, deck, report, scene, st);
-    fmt::print(stderr, "lbdem: {}\n", st.message);
+    st.wall_s = wall();
+    if (stop_signal != 0 && st.step < scene.steps) {
+      const std::string msg = fmt::format(
+          "stopped by {} after step {} of {} (t = {:.6g} s); checkpoint {}; continue with: "
+          "lbdem run {} --restart {}",
+          signal_name(stop_signal), st.step, scene.steps, double(st.step) * scene.dt,
+          ck_path.string(), deck.source().string(), ck_path.string());
+      final_json("interrupted", msg);
+      fmt::print(stderr, "lbdem: {}\n", msg);
+      return kExitInterrupted;
+    }
+    for (Module* m : scene.all()) m->results(st.results);
+    final_json("completed", "");
+  } catch (const StopRequested& e) {
+    progress.finish();
+    const std::string msg =
+        restart ? fmt::format(
+                      "{}; the checkpoint {} is unchanged: continue with: lbdem run {} "
+                      "--restart {}",
+                      e.what(), opt.restart.string(), deck.source().string(), opt.restart.string())
+                : fmt::format("{}; nothing to continue: run the deck again", e.what());
+    final_json("interrupted", msg);
+    fmt::print(stderr, "lbdem: {}\n", msg);
     return kExitInterrupted;
+  } catch (const std::exception& e) {
+    progress.finish();
+    std::string why = e.what();
+    why = why.substr(0, why.find('\n'));  // the status is one short line; message has it all
+    if (why.size() > 160) why = why.substr(0, 157) + "...";
+    final_json("failed: " + why, e.what());
+    throw;
   }
-  st.status = "completed";
-  for (Module* m : scene.all()) m->results(st.results);
-  write_run_json(dir, deck, report, scene, st);
   if (opt.progress)
     for (const auto& [k, v] : st.results) fmt::print("result {} = {:.6g}\n", k, v);
   fmt::print("lbdem: {}; output in {}\n",

@@ -19,6 +19,19 @@ class PvdSeries {
   void add(double time_s, int part, const std::string& file_relative, const std::string& name = {});
   void write() const;  ///< atomically rewrite the .pvd
   std::size_t size() const { return entries_.size(); }
+  /// The entries' file names (relative to the folder of run.pvd), in order.
+  std::vector<std::string> files() const {
+    std::vector<std::string> f;
+    for (const Entry& e : entries_) f.push_back(e.file);
+    return f;
+  }
+  /// Drop the entries whose file name satisfies `drop`; returns how many were dropped.
+  template <class Pred>
+  std::size_t drop_if(Pred drop) {
+    const std::size_t n = entries_.size();
+    std::erase_if(entries_, [&](const Entry& e) { return drop(e.file); });
+    return n - entries_.size();
+  }
   /// Checkpoint: the first `n` entries under prefix + "pvd_*" (a restart rewrites run.pvd with
   /// exactly these and continues from there: no gap, no duplicate).
   void save(State& s, const std::string& prefix, std::size_t n) const;

@@ -57,6 +57,10 @@ class Module {
   /// Write this module's frame files into dir (atomically); return their file names
   /// (relative to dir) for run.pvd.
   virtual std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) = 0;
+  /// The frame just written was a scheduled one (not the forced last frame of a stop or of the
+  /// end): what write_frame() added to the module's state belongs to the uninterrupted run, and
+  /// a checkpoint keeps it; what an unscheduled frame added is left out of the checkpoint.
+  virtual void output_scheduled() {}
   /// Scalars for series.csv: same names in the same order at every call.
   virtual void series(NamedValues& out) const = 0;
   /// Derived numbers and warnings/refusals for `lbdem check`, the run log and run.json.

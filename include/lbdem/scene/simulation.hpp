@@ -37,6 +37,7 @@ struct Scene {
   long n_sub = 1;  ///< particle sub-steps per loop step
   long steps = 0;  ///< loop steps to run
   double frame_every = 0, series_every = 0;  ///< s; 0 = never
+  long checkpoint_every = 0;                  ///< loop steps between checkpoints; 0 = never
 
   std::vector<Module*> all() const {
     std::vector<Module*> m;

@@ -1,0 +1,310 @@
+#!/usr/bin/python3
+"""Faults and bad input (issue 19): each defect a fault campaign found, reproduced first and
+then held — a full disk, a hang, memory, overflowing numbers, signals outside the time loop,
+checkpoint names, other runs in the folder, run.json's final status, a huge list of particles,
+and the smaller ones. Each case runs the real binary.
+
+    test_faults.py LBDEM REPO_ROOT WORKDIR [--only NAME]
+"""
+import json
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+LBDEM, ROOT, WORK = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
+ONLY = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
+failures = []
+passed = 0
+
+A1 = ROOT / "inputs/paper/quick/2d_A1.toml"  # 2D channel, injection, analysis: 20 steps < 1 s
+STEADY = ROOT / "inputs/channel_oneway_2d.toml"  # one-way: develops the flow in set-up
+SHORT = ["--set", "simulation.steps=20"]
+
+
+def lbdem(*args, expect=None, timeout=120, preexec=None, **kw):
+    t = time.monotonic()
+    p = subprocess.run([str(LBDEM), *map(str, args)], capture_output=True, text=True,
+                       timeout=timeout, preexec_fn=preexec, **kw)
+    p.wall = time.monotonic() - t
+    if expect is not None and p.returncode != expect:
+        raise AssertionError(f"lbdem {' '.join(map(str, args))}: exit {p.returncode}, expected "
+                             f"{expect}\nstdout:\n{p.stdout[-1500:]}\nstderr:\n{p.stderr[-1500:]}")
+    return p
+
+
+def check(cond, msg):
+    if not cond:
+        raise AssertionError(msg)
+
+
+def status(out):
+    return json.loads((out / "run.json").read_text())["status"]
+
+
+def case(fn):
+    global passed
+    if ONLY and fn.__name__ != ONLY:
+        return fn
+    out = WORK / fn.__name__
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    try:
+        fn(out)
+        passed += 1
+        print(f"[ ok ] {fn.__name__}", flush=True)
+    except Exception as e:  # noqa: BLE001 - report every failure
+        failures.append(fn.__name__)
+        print(f"[FAIL] {fn.__name__}: {e}", flush=True)
+    return fn
+
+
+# 1. A checkpoint write that fails (no space) is a clean exit 1 naming the file, not a
+#    segfault at exit (HDF5 used to close the file the failed write left open).
+@case
+def full_disk_during_checkpoint_is_a_clean_error(out):
+    def small_files():  # every file is cut at 1 MB: frames (0.43 MB) pass, the checkpoint (3.4 MB) fails
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))
+
+    p = lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT,
+              "--set", "output.checkpoint_steps=5", preexec=small_files)
+    check(p.returncode == 1, f"exit {p.returncode}, expected 1\n{p.stderr[-1500:]}")
+    check("checkpoint" in p.stderr and "File too large" in p.stderr, p.stderr[-1500:])
+    check(status(out / "r").startswith("failed: cannot write checkpoint"), status(out / "r"))
+    check(not (out / "r/checkpoint.h5.tmp").exists(), "the failed write left its temporary")
+
+
+# 2. An analysis interval far below the loop step used to loop forever (next_ += every).
+@case
+def tiny_analysis_interval_runs_every_step(out):
+    for every in ("1e-20", "1e-320"):
+        p = lbdem("run", A1, "--out", out / every, "--quiet", *SHORT,
+                  "--set", f"analysis.every={every}", expect=0, timeout=60)
+        check("analysis.every" in p.stderr and "every loop step" in p.stderr, p.stderr)
+
+
+# 3. Refusal by memory: the estimate against what the process may use, before allocating;
+#    check of a huge grid is quick (nothing allocated).
+@case
+def memory_estimate_refused_above_the_limit(out):
+    p = lbdem("check", ROOT / "inputs/settling_3d.toml", "--set", "geometry.cells_across=1000",
+              expect=3)
+    check("geometry.cells_across" in p.stderr and "MiB" in p.stderr, p.stderr)
+    p = lbdem("run", ROOT / "inputs/settling_3d.toml", "--set", "geometry.cells_across=1000",
+              "--out", out / "r", expect=3)
+    check(not (out / "r").exists(), "a refused run must not create its folder")
+
+    def two_gib():
+        resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+
+    # ~2.6 GiB on a machine of any size: refused under ulimit -v 2 GiB, naming the limit
+    p = lbdem("check", ROOT / "inputs/settling_3d.toml", "--set", "geometry.cells_across=150",
+              preexec=two_gib)
+    check(p.returncode == 3 and "ulimit -v" in p.stderr, f"exit {p.returncode}\n{p.stderr}")
+    p = lbdem("check", ROOT / "inputs/poiseuille_2d.toml", "--set",
+              "geometry.cells_across=50000", expect=3)
+    check(p.wall < 10, f"check of a 5e9-node grid took {p.wall:.1f} s")
+
+
+# 4. coupling.filter_width beyond what 64 passes give is refused (it overflowed to -2^31).
+@case
+def filter_width_beyond_the_pass_limit_refused(out):
+    for w in ("1", "1e-3"):
+        p = lbdem("check", A1, "--set", f"coupling.filter_width={w}", expect=2)
+        check("coupling.filter_width" in p.stderr and "64" in p.stderr, p.stderr)
+
+
+# 5. checkpoint_every beyond the run's end is no checkpoint, not one every step.
+@case
+def huge_checkpoint_interval_writes_none(out):
+    lbdem("run", A1, "--out", out, "--quiet", *SHORT, "--set", "output.checkpoint_every=1e308",
+          "--set", "output.checkpoint_at_end=false", expect=0)
+    check(not (out / "checkpoint.h5").exists(), "a checkpoint was written")
+
+
+# 7. Signals outside the time loop: exit 5, run.json "interrupted"; SIGINT inherited as
+#    ignored still stops; a second signal ends the run at once and run.json says so.
+@case
+def signal_during_set_up_is_exit_5(out):
+    p = subprocess.Popen([str(LBDEM), "run", STEADY, "--out", out / "dev", "--quiet",
+                          "--set", "coupling.steady_tolerance=1e-15"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)  # the development takes minutes at this tolerance
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    check(p.returncode == 5, f"exit {p.returncode}, expected 5\n{err}")
+    check("development" in err, err)
+    check(status(out / "dev") == "interrupted", status(out / "dev"))
+    check(not (out / "dev/checkpoint.h5").exists(), "no state to save before the first step")
+
+
+@case
+def sigint_ignored_by_the_parent_still_stops(out):
+    p = subprocess.Popen([str(LBDEM), "run", A1, "--out", out, "--quiet",
+                          "--set", "simulation.end_time=10"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    time.sleep(2.0)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    check(p.returncode == 5, f"exit {p.returncode}, expected 5\n{err}")
+    check(status(out) == "interrupted" and (out / "checkpoint.h5").exists(), status(out))
+
+
+@case
+def second_signal_ends_the_run_and_says_so(out):
+    p = subprocess.Popen([str(LBDEM), "run", A1, "--out", out, "--quiet",
+                          "--set", "simulation.end_time=10"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    p.send_signal(signal.SIGINT)
+    time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    p.communicate(timeout=60)
+    check(p.returncode in (-signal.SIGINT, 5), f"exit {p.returncode}")
+    if p.returncode == -signal.SIGINT:
+        check(status(out) == "failed: killed by a second SIGINT/SIGTERM", status(out))
+    else:  # the first signal's checkpoint finished before the second arrived
+        check(status(out) == "interrupted", status(out))
+
+
+# 8. check refuses what run refuses: both keys of an either/or pair.
+@case
+def check_refuses_both_checkpoint_keys(out):
+    p = lbdem("check", A1, "--set", "output.checkpoint_every=1e-3",
+              "--set", "output.checkpoint_steps=10", expect=2)
+    check("output.checkpoint_steps" in p.stderr and "either" in p.stderr, p.stderr)
+
+
+# 9. output.checkpoint_file: a plain .h5 name that no output of the run has.
+@case
+def checkpoint_file_names_validated(out):
+    for name in ("fluid_000000.vti", "run.json", "series.csv", "../escape.h5", "/tmp/abs.h5",
+                 "sub/dir/c.h5", "", ".", "aggregates.csv"):
+        p = lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT,
+                  "--set", f'output.checkpoint_file="{name}"', expect=2)
+        check("output.checkpoint_file" in p.stderr, p.stderr)
+        check(not (out / "r").exists(), f"{name!r}: a refused deck created the output folder")
+        p = lbdem("check", A1, "--set", f'output.checkpoint_file="{name}"', expect=2)
+    lbdem("run", A1, "--out", out / "ok", "--quiet", *SHORT,
+          "--set", 'output.checkpoint_file="state.h5"', expect=0)
+    check((out / "ok/state.h5").exists(), "state.h5 not written")
+
+
+# 10. Other runs in the folder: a fresh run leaves none of an earlier run's frames; a restart
+#     into another folder brings the frames before the checkpoint (linked or copied).
+@case
+def folder_shows_one_run(out):
+    lbdem("run", A1, "--out", out / "a", "--quiet", "--set", "simulation.steps=400",
+          "--set", "output.frames=8", expect=0)
+    p = lbdem("run", A1, "--out", out / "a", "--quiet", "--set", "simulation.steps=200",
+              "--set", "output.frames=2", expect=0)
+    frames = sorted(f.name for f in (out / "a").glob("*_0*.vt?"))
+    check(frames == [f"{k}_{i:06d}.{e}" for k, e in (("fluid", "vti"), ("particles", "vtp"))
+                     for i in range(3)], frames)
+    check("earlier run" in p.stderr, p.stderr)
+    pvd = (out / "a/run.pvd").read_text()
+    check(pvd.count("<DataSet") == 6, pvd)
+    lbdem("run", A1, "--out", out / "b", "--quiet", "--set", "simulation.steps=300",
+          "--set", "output.frames=2", "--restart", out / "a/checkpoint.h5", expect=0)
+    pvd = (out / "b/run.pvd").read_text()
+    listed = [l.split('file="')[1].split('"')[0] for l in pvd.splitlines() if 'file="' in l]
+    check(len(listed) >= 6, pvd)
+    missing = [f for f in listed if not (out / "b" / f).exists()]
+    check(not missing, f"run.pvd lists frames that are not there: {missing}")
+
+
+# 11. check refuses what the watchdog would stop at its first check.
+@case
+def check_refuses_what_the_watchdog_stops(out):
+    p = lbdem("check", ROOT / "inputs/paper/quick/2d_A2.toml", "--set", "fluid.tau=10",
+              expect=3)
+    check("fluid.tau" in p.stderr and "watchdog" in p.stderr, p.stderr)
+
+
+# 13. The list-mode overlap check is O(N): 210 000 listed particles pass check quickly.
+@case
+def huge_particle_list_checks_quickly(out):
+    side, s = 60, 12e-6  # 216 000 sites of a cubic lattice, 12 µm apart, 10 µm spheres
+    n = 210_000
+    pos = []
+    for k in range(n):
+        i, j, l = k // (side * side), (k // side) % side, k % side
+        pos += [7e-6 + s * i, 7e-6 + s * j, 7e-6 + s * l]
+    L = side * s + 2e-6
+    deck = out / "list.toml"
+    deck.write_text(f"""[simulation]
+dimension = 3
+steps = 1
+[geometry]
+shape = "box"
+length = {L}
+height = {L}
+width = {L}
+cells_across = 10
+[output]
+vtk = false
+[particles]
+diameter = 10.0e-6
+density = 2600.0
+effective_modulus = 6.5e6
+surface_energy = 8.29e-5
+[particles.init]
+mode = "list"
+positions = [{", ".join(f"{v:.9g}" for v in pos)}]
+""")
+    p = lbdem("check", deck, expect=0, timeout=120)
+    check(p.wall < 30, f"check took {p.wall:.1f} s")
+    # and an overlap is still found, naming the pair
+    pos[3:6] = [pos[0] + 5e-6, pos[1], pos[2]]
+    text = deck.read_text().split("positions = ")[0]
+    deck.write_text(text + f"positions = [{', '.join(f'{v:.9g}' for v in pos)}]\n")
+    p = lbdem("check", deck, expect=2, timeout=120)
+    check("particles 0 and 1 overlap" in p.stderr, p.stderr[-500:])
+
+
+# 14. The smaller ones.
+@case
+def absurd_small_values_refused(out):
+    for kv in ("analysis.reference_count=1e-320", "particles.inject.solid_fraction=1e-320"):
+        p = lbdem("check", A1, "--set", kv, expect=2)
+        check(kv.split("=")[0] in p.stderr, p.stderr)
+
+
+@case
+def command_line_mistakes(out):
+    p = lbdem("run", A1, "--quiet", "--out", "", *SHORT, expect=2)
+    check("--out" in p.stderr, p.stderr)
+    p = lbdem("check", A1, "--set", "fluid.tau=0.8\n0.9", expect=2)
+    check("line break" in p.stderr, p.stderr)
+    p = lbdem("check", A1, "--set", "nosuch.key=1", expect=2)
+    check("(--set)" in p.stderr and "deck.toml:0" not in p.stderr and ":0)" not in p.stderr,
+          p.stderr)
+    p = lbdem("check", "/dev/zero", expect=2, timeout=30)
+    check("NUL" in p.stderr, p.stderr)
+    p = lbdem("run", A1, "--out", out / "t", "--quiet", "--threads", "1000", *SHORT, expect=0)
+    check("--threads" in p.stderr and "processors" in p.stderr, p.stderr)
+    p = lbdem("check", A1, "--set", "simulation.end_time=0.1", "--set", "analysis.start=1")
+    check("analysis.start" in p.stdout + p.stderr, p.stdout[-500:] + p.stderr)
+
+
+@case
+def killed_runs_temporaries_are_cleaned(out):
+    out.mkdir(exist_ok=True)
+    dead = out / ".series.csv.tmp.999999999"  # beyond any pid
+    dead.write_text("half")
+    (out / "checkpoint.h5.tmp").write_text("half")
+    mine = out / "notes.txt"
+    mine.write_text("the user's")
+    lbdem("run", A1, "--out", out, "--quiet", *SHORT, expect=0)
+    check(not dead.exists() and not (out / "checkpoint.h5.tmp").exists(), "temporaries left")
+    check(mine.exists(), "a file of the user's was removed")
+
+
+print(f"{passed} passed, {len(failures)} failed")
+sys.exit(1 if failures else 0)
