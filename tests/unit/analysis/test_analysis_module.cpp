@@ -141,9 +141,10 @@ TEST(AnalysisModule, CheckpointRoundTripWritesIdenticalTables) {
       b->step();
       restart_step = k;
     }
-    if (k % frame_every == 0) {
+    if (k % frame_every == 0) {  // scheduled frames, as the time loop says
       a.write_frame(da, frame);
-      if (b) b->write_frame(db, frame);
+      a.output_scheduled();
+      if (b) b->write_frame(db, frame), b->output_scheduled();
       ++frame;
     }
   }

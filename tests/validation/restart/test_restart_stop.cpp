@@ -25,7 +25,9 @@ const Case kPipe{"pipe_twoway_3d.toml",
                   "particles.neighbor.skin=2e-7", "output.series_every=1e-5", "output.every=2e-5"}};
 
 Case with_analysis(Case c) {
-  c.sets.insert(c.sets.end(), {"analysis.start=0", "analysis.profile_mode=\"radial\""});
+  c.sets.insert(c.sets.end(),
+                {"analysis.start=0", "analysis.profile_mode=\"radial\"",
+                 "analysis.planes=[0.25, 0.5, 0.75]", "analysis.fluid_profile_at=0.5"});
   return c;
 }
 
