@@ -145,15 +145,23 @@ def signal_during_set_up_is_exit_5(out):
 
 @case
 def sigint_ignored_by_the_parent_still_stops(out):
-    p = subprocess.Popen([str(LBDEM), "run", A1, "--out", out, "--quiet",
-                          "--set", "simulation.end_time=10"], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-    time.sleep(2.0)
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
-    check(p.returncode == 5, f"exit {p.returncode}, expected 5\n{err}")
-    check(status(out) == "interrupted" and (out / "checkpoint.h5").exists(), status(out))
+    # a background job of a script inherits SIGINT ignored: in set-up and in the loop alike
+    for where, deck, sets, saved in (
+            ("set-up", STEADY, ["--set", "coupling.steady_tolerance=1e-15"], False),
+            ("loop", A1, ["--set", "simulation.end_time=10"], True)):
+        p = subprocess.Popen([str(LBDEM), "run", deck, "--out", out / where, "--quiet", *sets],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+        time.sleep(2.0)
+        p.send_signal(signal.SIGINT)
+        try:
+            _, err = p.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            raise AssertionError(f"{where}: SIGINT did not stop the run")
+        check(p.returncode == 5, f"{where}: exit {p.returncode}, expected 5\n{err}")
+        check(status(out / where) == "interrupted", status(out / where))
+        check((out / where / "checkpoint.h5").exists() == saved, f"{where}: checkpoint")
 
 
 @case
