@@ -205,6 +205,10 @@ class CouplingModule final : public scene::Module {
   void node_fields();
   void develop();
   void exchange();
+  /// Semi-implicit exchange: give each free particle its share of the implicit term's momentum
+  /// defect (exact total momentum over a run); `back` += their sum (N).
+  void return_defect(const fluid::GridView& g, const Grid& gv, const std::vector<Stencil>& st,
+                     double cK, double cFsi, double back[3]);
   void reference_results(scene::NamedValues& out) const;
   /// Set the particles' body acceleration: particles.gravity plus the coupling's share of the
   /// fluid's drive V_p ρ_f G/m (model A: it stands for a pressure gradient), buoyancy
@@ -264,6 +268,7 @@ class CouplingModule final : public scene::Module {
   detail::FilterLinks links_;             ///< the filter's open links on this grid
   std::vector<double> rho_, u_;           ///< lattice fields the particles saw this step
   std::vector<double> rho_new_, u_new_;   ///< as the next collision sees them (defect)
+  std::vector<double> q_, back_;          ///< return_defect(): (Δu/ε per node, N per particle)
   std::vector<Cached> cache_;
   std::vector<Stencil> stencils_;
   long stencil_steps_ = -1, stencil_rebuilds_ = -1;
@@ -677,8 +682,12 @@ void CouplingModule::exchange() {
     // Momentum given to the fluid with the velocity its next collision will use, against the
     // impulse the particles received (physics.md §3.4): exact for explicit exchange.
     // (explicit exchange: kb = 0, the force does not depend on u: no macroscopic pass)
-    if (!c_.explicit_exchange) port_->fields(rho_new_, u_new_);
     const double cFsi = 1.0 / cF;
+    double back[3] = {0, 0, 0};  // N: the implicit term's defect given to the particles
+    if (!c_.explicit_exchange) {
+      port_->fields(rho_new_, u_new_);
+      return_defect(g, gv, st, cK, cFsi, back);
+    }
     // per-row partial sums in parallel, added in row order: the same bits for any thread count
     const Index nx = g.n[0], rows = nbox / nx;
     std::vector<std::array<double, 3>> part(std::size_t(rows), {0, 0, 0});
@@ -700,11 +709,60 @@ void CouplingModule::exchange() {
       for (int a = 0; a < 3; ++a) ff[a] += v[a];
     double num = 0;
     for (int a = 0; a < 3; ++a) {
-      particle_force_[a] = pf[a];
-      num += (ff[a] + pf[a]) * (ff[a] + pf[a]);
+      particle_force_[a] = pf[a] + back[a];
+      num += (ff[a] + pf[a] + back[a]) * (ff[a] + pf[a] + back[a]);
     }
-    defect_ = std::sqrt(num);  // N: |F_on_fluid + F_on_particles|
+    // N: |F_on_fluid + F_on_particles|: round-off, but for the share of frozen or driven
+    // particles (held by a constraint that takes momentum anyway)
+    defect_ = std::sqrt(num);
   }
+}
+
+void CouplingModule::return_defect(const fluid::GridView& g, const Grid& gv,
+                                   const std::vector<Stencil>& st, double cK, double cFsi,
+                                   double back[3]) {
+  // The semi-implicit term gives the fluid kb_b(u_b^n − u_b^{n+1}) besides the spread impulse,
+  // while the particles' impulse J was taken with u^n: the pair's total momentum changes by
+  // D = Σ_b kb_b(u_b^{n+1} − u_b^n) per step, which accumulates over a transient (issue 17,
+  // item 0). With kb_b = Σ_p (F w_p)_b β_p / ε_b (the filtered deposit F of each particle's
+  // stencil w_p), D = Σ_p β_p ⟨w_p, Fᵀ q⟩, q_b = (u_b^{n+1} − u_b^n)/ε_b: each particle's share is
+  // its β times the kernel interpolation of Fᵀq, as its drag interpolates the fluid. That share
+  // is given to the particle now, as the drag it would have felt from the fluid's implicit
+  // velocity: total momentum exact to round-off over any number of steps. The fluid keeps its
+  // implicit damping (stable for any coupling number); the kick is (β Δt/m) ⟨w, Fᵀq⟩, the
+  // particle's own drag rate times the fluid's velocity change over the step. Frozen and driven
+  // particles keep theirs (their constraint takes momentum anyway).
+  const fluid::ExchangeFields& ex = *port_->exchange();
+  const Index nbox = Index(g.n[0]) * g.n[1] * g.n[2];
+  q_.assign(3 * std::size_t(nbox), 0.0);
+#pragma omp parallel for schedule(static)
+  for (Index b = 0; b < nbox; ++b) {
+    if (!g.fluid[b] || ex.kb[b] == 0) continue;
+    const double ie = 1 / ex.eps[b];
+    for (int a = 0; a < 3; ++a) q_[3 * b + a] = (u_new_[3 * b + a] - u_[3 * b + a]) * ie;
+  }
+  if (c_.passes > 0) diffuse(gv, links_, c_.passes, q_.data(), 3, scratch_, true);
+  dem::ParticleStore& p = pm_->solver().particles();
+  const double inv_dt = 1.0 / dt_;
+  const std::size_t n = p.size();
+  back_.assign(3 * n, 0.0);
+#pragma omp parallel for schedule(static) if (n >= 512)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.flags[i] & (dem::kFrozen | dem::kDriven)) continue;
+    const double beta = p.kdt[i] * inv_dt * cK;  // as deposited (exchange())
+    if (beta == 0) continue;
+    const Stencil& s = st[i];
+    double w[3] = {0, 0, 0};
+    for (int k = 0; k < s.count; ++k)
+      for (int a = 0; a < 3; ++a) w[a] += s.w[k] * q_[3 * std::size_t(s.node[k]) + a];
+    for (int a = 0; a < 3; ++a) back_[3 * i + a] = beta * w[a] * cFsi;  // N
+    const double dv = dt_ * p.inv_m[i];  // N → m/s over the fluid step
+    p.vx[i] += dv * back_[3 * i];
+    p.vy[i] += dv * back_[3 * i + 1];
+    if (g.dim == 3) p.vz[i] += dv * back_[3 * i + 2];
+  }
+  for (std::size_t i = 0; i < n; ++i)  // slot order: the same bits for any thread count
+    for (int a = 0; a < 3; ++a) back[a] += back_[3 * i + a];
 }
 
 // ------------------------------------------------------------------ checkpoint

@@ -258,12 +258,14 @@ TEST(TwoWayValidation, MomentumExplicitWithStressForces) {
 
 /// Semi-implicit exchange: the fluid receives S_b + kb_b(u^n_b − u^{n+1}_b) per node, S_b the
 /// spread particle impulse, kb = β/ε, u^n the velocity the particles saw (fields at pre_step)
-/// and u^{n+1} the implicit velocity of the coming collision. So the momentum defect per step is
-/// exactly D = Σ_b kb_b(u^{n+1}_b − u^n_b) (checked to round-off). Its size: u^n is computed
-/// from the populations j^n with the previous exchange fields, u^{n+1} from the same j^n with
-/// the new ones, (ρ + ½kb)u = j + ½(X + kb u_prev) with X = ρεG + S the node's explicit force and
-/// u_prev the previous pre-step velocity. Subtracting the two gives, per node (c = kb/ρ, the local
-/// coupling number βΔt/(ρε)),
+/// and u^{n+1} the implicit velocity of the coming collision. The fluid's share of the momentum
+/// is short by D = Σ_b kb_b(u^{n+1}_b − u^n_b) per step; the coupling gives D to the particles
+/// (each its β-weighted interpolation of (u^{n+1} − u^n)/ε, coupling_module.cpp return_defect),
+/// so the total momentum changes by the external impulse only, to round-off (identity). Its size:
+/// u^n is computed from the populations j^n with the previous exchange fields, u^{n+1} from the
+/// same j^n with the new ones, (ρ + ½kb)u = j + ½(X + kb u_prev) with X = ρεG + S the node's
+/// explicit force and u_prev the previous pre-step velocity. Subtracting the two gives, per node (c
+/// = kb/ρ, the local coupling number βΔt/(ρε)),
 ///   D_b^n = r_b [ΔX_b^n + kb_b^{n−1}(u_b^n − u_b^{n−1})],  r = c/(2 + c),  ΔX^n = X^n − X^{n−1},
 /// hence |D^n| ≤ B^n = r_max [Σ_b|ΔX_b^n| + Σ_b kb_b^{n−1}|u_b^n − u_b^{n−1}|]: the coupling number
 /// times the step-to-step change of the node forcing (the spread impulse, and the body force where
@@ -273,7 +275,7 @@ struct DefectRun {
   double max_rel = 0;       ///< max over steps of |D|/Σ|S|
   double first_rel = 0;     ///< |D|/Σ|S| of step 0
   double end_rel = 0;       ///< |D|/Σ|S| of the last step
-  double identity = 0;      ///< max |ΔP − I + D| / Σ|S| (bookkeeping, round-off)
+  double identity = 0;      ///< max |ΔP − I| / Σ|S|: D returned to the particles (round-off)
   double bound_ratio = 0;   ///< max |D|/B
   double coupling_max = 0;  ///< max c = kb/ρ
   double wall_s = 0;
@@ -337,7 +339,7 @@ DefectRun run_defect(Coupled& c, long steps, bool buoyancy, bool hold) {
     double dnorm = 0, idn = 0;
     for (int a = 0; a < 3; ++a) {
       const double dP = (m1.total(a) - m0.total(a) - Ip[a]) / un.momentum - If[a];
-      idn += (dP + D[a]) * (dP + D[a]);
+      idn += dP * dP;  // total momentum against the external impulse: exact
       dnorm += D[a] * D[a];
     }
     m0 = m1;
@@ -401,8 +403,10 @@ TEST(TwoWayValidation, MomentumSemiImplicitDefect) {
         fmt::format("steps=200 first={:.3g} end={:.3g} coupling_number={:.3g} "
                     "identity={:.3g} defect/bound={:.3g}",
                     r.first_rel, r.end_rel, r.coupling_max, r.identity, r.bound_ratio));
-    // the defect is exactly −Σ kb (u^{n+1} − u^n): nothing else is lost (round-off, as case 1)
-    EXPECT_LE(r.identity, 1e-9);
+    // the defect −Σ kb (u^{n+1} − u^n) is given to the particles: the total momentum changes
+    // by the external impulse to round-off, per step relative to that step's Σ|S| (measured
+    // 1.8e-12 at a step where Σ|S| is small; without the return 1.9e-3)
+    EXPECT_LE(r.identity, 1e-10);
     // and never exceeds the bound B (coupling number × forcing change + fluid acceleration)
     EXPECT_LE(r.bound_ratio, 1.0 + 1e-9);
     // O(Δt): here c ≤ 0.06 (r ≤ 0.03) and the forcing changes by a few % per step (particles
@@ -425,10 +429,72 @@ TEST(TwoWayValidation, MomentumSemiImplicitDefect) {
         fmt::format("steps=300 first={:.3g} max={:.3g} coupling_number={:.3g} "
                     "identity={:.3g} defect/bound={:.3g}",
                     r.first_rel, r.max_rel, r.coupling_max, r.identity, r.bound_ratio));
-    EXPECT_LE(r.identity, 1e-9);
+    EXPECT_LE(r.identity, 1e-10);  // measured 1.2e-14 (without the return 0.088)
     EXPECT_LE(r.bound_ratio, 1.0 + 1e-9);
     EXPECT_GE(r.first_rel, 1e-3);  // a real transient defect at the start ...
     EXPECT_LE(r.end_rel, 1e-10);   // ... that is gone in the steady state
+  }
+}
+
+/// Issue 17, item 0: over a whole transient, not only per step. 216 spheres settle under gravity
+/// in a fully periodic 8³ box (dx = 10 µm) with hold_suspension (the fluid carries the opposite of
+/// the net weight: no net external force, the total momentum Σfc + Σmv is constant), Beetstra,
+/// the default semi-implicit exchange, random positions at solid fraction 0.15 and 0.25. Before
+/// the defect was returned, the box kept a net momentum of 3–26 % of the particles' after the
+/// transient, and it never decayed. Now the accumulated change of the total momentum over 1 200
+/// fluid steps must be round-off against the impulse exchanged over them, Σ_n |F_n| Δt:
+/// ≤ 1e-10 (sums of ~500 node and 216 particle terms per step, 1 200 steps: ~1e-13 expected).
+std::string settling_suspension(double phi) {
+  const int n = 8;
+  const double dx = 10e-6, L = n * dx, vp = phi * L * L * L / 216;
+  return box_deck(n, dx,
+                  fmt::format(R"(
+[fluid]
+tau = 0.8
+[particles]
+diameter = {d:.17g}
+density = 2600.0
+gravity = [0.0, 0.0, -9.81]
+restitution = 0.2
+[particles.init]
+mode = "random"
+count = 216
+[coupling]
+mode = "two_way"
+drag = "beetstra"
+buoyancy = true
+hold_suspension = true
+)",
+                              fmt::arg("d", std::cbrt(6 * vp / kPi))));
+}
+
+TEST(TwoWayValidation, MomentumSemiImplicitExactOverATransient) {
+  Threads one(1);
+  for (const double phi : {0.15, 0.25}) {
+    Coupled c = Coupled::from_text(settling_suspension(phi));
+    c.initialize();
+    const fluid::GridView g = c.fluid().grid();
+    const Momenta m0 = momenta(c);
+    double exchanged = 0, p_particles = 0, drift = 0;
+    const long steps = 1200;
+    for (long n = 0; n < steps; ++n) {
+      c.run(1);
+      const auto row = c.series();
+      exchanged += std::hypot(row.at("coupling_force_x"), row.at("coupling_force_y"),
+                              row.at("coupling_force_z")) *
+                   g.dt;
+      const Momenta m = momenta(c);
+      drift =
+          std::hypot(m.total(0) - m0.total(0), m.total(1) - m0.total(1), m.total(2) - m0.total(2));
+      p_particles = std::hypot(m.particles[0], m.particles[1], m.particles[2]);
+    }
+    const double err = drift / exchanged;
+    print_validation(fmt::format("two_way_semi_implicit_momentum_run_phi{:g}", phi), err, c.wall_s,
+                     fmt::format("steps={} n_sub={} drift_Ns={:.3g} particles_Ns={:.3g} "
+                                 "exchanged_Ns={:.3g}",
+                                 steps, c.scene.n_sub, drift, p_particles, exchanged));
+    EXPECT_LE(err, 1e-10) << "phi " << phi;
+    EXPECT_GT(p_particles, 1e3 * drift) << "the particles settle: a real transient";
   }
 }
 
