@@ -28,3 +28,12 @@ endif()
 
 # HDF5 checkpoints: State round trip, refusals (truncated, corrupt, other version, missing entry)
 lbdem_add_test(test_checkpoint SOURCES test_checkpoint.cpp LIBS lbdem_io HDF5::HDF5 LABEL unit)
+
+# CSV headers of short real runs (one per module combination) against tools/csv_columns.json,
+# the definition tools/paper_report.py reads; series.csv columns against docs/series.md's table
+if(LBDEM_SYSTEM_PYTHON AND LBDEM_WITH_COUPLING AND LBDEM_WITH_ANALYSIS)
+  add_test(NAME test_csv_columns
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_csv_columns.py
+                   $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/csv_columns)
+  set_tests_properties(test_csv_columns PROPERTIES LABELS unit TIMEOUT 120)
+endif()
