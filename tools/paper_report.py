@@ -5,7 +5,7 @@ the paper's findings, one by one, and the stiffness-against-cost table.
     /usr/bin/python3 tools/paper_report.py [--lbdem build/release/lbdem] [--threads 2]
         [--only 2d_A4,3d_D1,...] [--full 2d_A4,2d_C4] [--full-quick 2d_A4,2d_C4]
         [--stiffness] [--stiffness-t2d 15] [--stiffness-moduli 6.5e6,6.5e5,6.5e4,1e9]
-        [--reuse] [--report-only]
+        [--reuse] [--report-only] [--out-dir out/paper] [--docs-dir docs]
 
 - the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
   reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref;
@@ -14,7 +14,15 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   asks for where a full case does not fit in a session);
 - --stiffness: 2D A.4 at the paper's λ, λ/10, λ/100 and E* = 1 GPa (or --stiffness-moduli),
   the same physical time t_2D = --stiffness-t2d for each, crossings counted from a third of it;
-- --reuse: keep runs whose run.json says "completed";  --report-only: run nothing.
+- --reuse: keep runs whose run.json says "completed";  --report-only: run nothing;
+- --out-dir, --docs-dir: where the runs are and where the page and its figures go (the unit
+  test tests/unit/io/test_paper_report.py points them at a synthetic run tree).
+
+Column names come from tools/csv_columns.json (tools/csv_columns.py), the definition that
+test_csv_columns checks against the headers lbdem writes. Every figure is checked before it is
+saved (check_figure): each axes must hold data that is finite, and each case the figure shows
+must be named (axes title or legend); an empty plot raises EmptyFigureError instead of reaching
+docs/.
 
 Runs go to out/paper/<set>/<name>/ (series.csv, aggregates.csv, crossings.csv, profiles.csv,
 pressure.csv, fluid_profile.csv, run.json). Figures are written beside the CSVs and copied to
@@ -34,8 +42,14 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.collections  # noqa: E402
+import matplotlib.lines  # noqa: E402
+import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import csv_columns as cc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "paper"
@@ -45,6 +59,42 @@ H, TWO_R = 0.25e-3, 0.25e-3
 U = {"A": 2.9167e-3, "B": 3.8889e-3, "C": 5.8333e-3, "D1": 2.9167e-3, "D2": 5.8333e-3}
 RE = {"A": 0.75, "B": 1.0, "C": 1.5, "D1": 0.75, "D2": 1.5}
 PHI = {"1": 15, "2": 150, "3": 1500, "4": 15000}
+
+# Every column this tool reads, checked against tools/csv_columns.json at import: a name lbdem
+# does not write raises KeyError here instead of leaving a figure empty.
+S_TIME = cc.name("series.csv", "time")
+S_N = cc.name("series.csv", "particles_n")
+S_FROZEN = cc.name("series.csv", "particles_frozen")
+S_WALL = cc.name("series.csv", "particles_wall_contacts")
+S_DELAYS = cc.name("series.csv", "particles_inject_delays")
+S_NTOT = cc.name("series.csv", "analysis_n_tot")
+A_TIME = cc.name("aggregates.csv", "time")
+A_NTOT = cc.name("aggregates.csv", "n_tot")
+A_WALL = cc.name("aggregates.csv", "wall_particles")
+C_PLANE = cc.name("crossings.csv", "x_over_W")
+C_SIZE = cc.name("crossings.csv", "size")
+C_COUNT = cc.name("crossings.csv", "count")
+P_Y = cc.name("profiles.csv", "y_over_W")
+P_R = cc.name("profiles.csv", "r_over_R")
+P_VP = cc.name("profiles.csv", "particle_vx_over_U")
+P_UF = cc.name("profiles.csv", "fluid_ux_over_U")
+DP_TIME = cc.name("pressure.csv", "time")
+DP_RATIO = cc.name("pressure.csv", "dp_over_dp0")
+F_TIME = cc.name("fluid_profile.csv", "time")
+F_Y = cc.name("fluid_profile.csv", "y_over_W")
+F_U = cc.name("fluid_profile.csv", "ux_over_U")
+
+
+def case_label(stem):
+    """2d_A4 -> "2D A.4", 3d_D1 -> "3D D.1": the paper's case names, as legends show them."""
+    dim, case = stem.split("_")
+    return f"{dim.upper()} {case[0]}.{case[1:]}"
+
+
+def phi(stem):
+    """φ of a case: A–C from the last digit (Table 2); D.1 and D.2 are at φ = 15000."""
+    case = stem.split("_")[1]
+    return 15000 if case.startswith("D") else PHI[case[-1]]
 
 
 # ----------------------------------------------------------------------------- runs
@@ -131,17 +181,17 @@ class Run:
         self.U = U[letter(stem)]
 
     def t_end_dimless(self):
-        t = col(self.series, "time")
+        t = col(self.series, S_TIME)
         return float(self.t_dimless(t[-1])) if t is not None and len(t) else math.nan
 
     def t_dimless(self, t):
         return np.asarray(t) * self.U / self.W
 
     def ntot(self):
-        t = col(self.agg, "time")
-        n = col(self.agg, "n_tot", "N_tot")
+        t = col(self.agg, A_TIME)
+        n = col(self.agg, A_NTOT)
         if t is None or n is None:
-            t, n = col(self.series, "time"), col(self.series, "analysis_n_tot", "particles_n")
+            t, n = col(self.series, S_TIME), col(self.series, S_NTOT, S_N)
         return (np.asarray(t), np.asarray(n)) if t is not None else (np.array([]), np.array([]))
 
     def mean_ntot(self, t0_dimless):
@@ -152,17 +202,17 @@ class Run:
         return float(np.mean(n[m])) if m.any() else math.nan
 
     def frozen_end(self):
-        f = col(self.series, "particles_frozen")
+        f = col(self.series, S_FROZEN)
         return float(f[-1]) if f is not None and len(f) else math.nan
 
     def wall_particles_end(self):
-        w = col(self.agg, "wall_particles", "particles_in_wall_aggregates")
+        w = col(self.agg, A_WALL)
         return float(w[-1]) if w is not None and len(w) else self.frozen_end()
 
     def first_deposit_time(self):
-        t = col(self.series, "time")
-        f = col(self.series, "particles_frozen")
-        w = col(self.series, "particles_wall_contacts")
+        t = col(self.series, S_TIME)
+        f = col(self.series, S_FROZEN)
+        w = col(self.series, S_WALL)
         for arr in (f, w):
             if arr is not None and t is not None and (arr > 0).any():
                 return float(self.t_dimless(t[np.argmax(arr > 0)]))
@@ -171,9 +221,7 @@ class Run:
     def crossing_table(self):
         """{plane: (sizes, percent, counts)} from crossings.csv."""
         c = self.cross
-        plane = col(c, "x_over_W", "x_over_w", "plane")
-        size = col(c, "size_class", "size", "class")
-        cnt = col(c, "count", "C")
+        plane, size, cnt = col(c, C_PLANE), col(c, C_SIZE), col(c, C_COUNT)
         if plane is None or size is None or cnt is None:
             return {}
         out = {}
@@ -203,7 +251,76 @@ class Run:
 
 
 # ----------------------------------------------------------------------------- figures
-def savefig(fig, name, runs_dir):
+class EmptyFigureError(RuntimeError):
+    """A figure with an axes without finite data, or a case it does not name."""
+
+
+REFERENCE = "reference"  # gid of guide lines (N̄ = 1, the analytic profile): not data
+SAVED = []  # what every saved figure held (check_figure's summary), for the unit test
+
+
+def _has_finite_data(artist):
+    if artist.get_gid() == REFERENCE:
+        return False
+    if isinstance(artist, matplotlib.lines.Line2D):
+        x = np.asarray(artist.get_xdata(), float)
+        y = np.asarray(artist.get_ydata(), float)
+        return bool(x.size and (np.isfinite(x) & np.isfinite(y)).any())
+    if isinstance(artist, matplotlib.patches.Rectangle):
+        h = artist.get_height()
+        return bool(np.isfinite(h) and h != 0 and np.isfinite(artist.get_x()))
+    if isinstance(artist, matplotlib.collections.Collection):
+        off = np.asarray(artist.get_offsets(), float).reshape(-1, 2)
+        return bool(off.size and np.isfinite(off).all(axis=1).any())
+    return False
+
+
+def _names_case(text, cases):
+    return [c for c in cases if case_label(c) in text]
+
+
+def check_figure(fig, name, cases):
+    """Raise EmptyFigureError unless every axes of fig holds finite data (a line, bar or
+    scatter that is not a reference guide), every data artist is named by a case, through the
+    axes title or its label shown in that axes' legend, and every case of `cases` is named
+    somewhere. Returns a summary (per axes: title, legend texts, data artists)."""
+    summary = {"name": name, "cases": list(cases), "axes": []}
+    named = set()
+    for k, ax in enumerate(fig.axes):
+        title = ax.get_title()
+        data = [a for a in list(ax.lines) + list(ax.patches) + list(ax.collections)
+                if _has_finite_data(a)]
+        leg = ax.get_legend()
+        legend = [t.get_text() for t in leg.get_texts()] if leg else []
+        where = f"{name}, axes {k} ('{title}')"
+        if not data:
+            raise EmptyFigureError(f"{where}: no finite data (a column name that lbdem does not "
+                                   "write, a run without that table, or a missing reference)")
+        in_title = _names_case(title, cases)
+        named.update(in_title)
+        if not in_title:
+            for a in data:
+                lab = a.get_label()
+                if lab.startswith("_") or not _names_case(lab, cases):
+                    raise EmptyFigureError(f"{where}: a curve labelled '{lab}' names no case "
+                                           f"of {[case_label(c) for c in cases]}")
+                if lab not in legend:
+                    raise EmptyFigureError(f"{where}: '{lab}' is not in the axes' legend")
+                named.update(_names_case(lab, cases))
+        summary["axes"].append({"title": title, "legend": legend, "data": len(data)})
+    missing = [c for c in cases if c not in named]
+    if missing:
+        raise EmptyFigureError(f"{name}: case(s) {[case_label(c) for c in missing]} shown "
+                               "nowhere (no data, or neither a title nor a legend names them)")
+    return summary
+
+
+def savefig(fig, name, runs_dir, cases):
+    try:
+        SAVED.append(check_figure(fig, name, cases))
+    except EmptyFigureError:
+        plt.close(fig)
+        raise
     FIG.mkdir(parents=True, exist_ok=True)
     runs_dir.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -213,14 +330,19 @@ def savefig(fig, name, runs_dir):
     return f"paper/{name}"
 
 
+def present(runs, names):
+    return [s for s in names if s in runs]
+
+
 def fig_aggregates(runs, names, title, fname, base):
+    names = present(runs, names)
+    if not names:
+        return None
     n = len(names)
     fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.0), sharey=True, squeeze=False)
     for ax, stem in zip(axes[0], names):
-        r = runs.get(stem)
-        ax.set_title(stem.replace("_", " "), fontsize=9)
-        if not r:
-            continue
+        r = runs[stem]
+        ax.set_title(case_label(stem) + f", φ = {phi(stem)}", fontsize=9)
         tab = r.crossing_table()
         width = 0.8 / max(1, len(tab))
         for k, p in enumerate(sorted(tab)):
@@ -231,87 +353,95 @@ def fig_aggregates(runs, names, title, fname, base):
     axes[0][0].set_ylabel("% aggregates")
     axes[0][0].legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
-    return savefig(fig, fname, base)
+    return savefig(fig, fname, base, names)
 
 
 def fig_ntot(runs, groups, refs, fname, base, dimless_label):
+    groups = [(label, present(runs, names)) for label, names in groups]
+    groups = [(label, names) for label, names in groups if names]
+    if not groups:
+        return None
     fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups), 3.2), squeeze=False)
     for ax, (label, names) in zip(axes[0], groups):
         for stem in names:
-            r = runs.get(stem)
-            if not r:
-                continue
+            r = runs[stem]
             t, n = r.ntot()
             ref = refs.get(family(stem), math.nan)
-            if len(t):
-                ax.plot(r.t_dimless(t), n / ref, label=f"φ = {PHI.get(stem[-1], 15000)}")
-        ax.axhline(1, color="k", lw=0.5)
+            ax.plot(r.t_dimless(t), n / ref, label=f"{case_label(stem)}, φ = {phi(stem)}")
+        ax.axhline(1, color="k", lw=0.5, gid=REFERENCE)
         ax.set_title(label, fontsize=9)
         ax.set_xlabel(dimless_label)
+        ax.legend(fontsize=7)
     axes[0][0].set_ylabel("N̄_tot = N_tot / N_tot,ref(φ = 0)")
-    axes[0][0].legend(fontsize=7)
-    return savefig(fig, fname, base)
+    return savefig(fig, fname, base, [s for _, names in groups for s in names])
 
 
 def fig_profiles(runs, groups, fname, base, ylabel):
+    groups = [(label, present(runs, names)) for label, names in groups]
+    groups = [(label, names) for label, names in groups if names]
+    if not groups:
+        return None
     fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups), 3.2), squeeze=False)
     for ax, (label, names) in zip(axes[0], groups):
         fluid_done = False
         for stem in names:
-            r = runs.get(stem)
-            if not r or not r.prof:
-                continue
-            y = col(r.prof, "y_over_w", "y", "bin_centre")
-            vp = col(r.prof, "particle_vx_over_u", "particle_vx")
-            uf = col(r.prof, "fluid_ux_over_u", "fluid_ux")
+            r = runs[stem]
+            y = col(r.prof, P_Y, P_R)
+            vp = col(r.prof, P_VP)
+            uf = col(r.prof, P_UF)
             if y is None or vp is None:
                 continue
-            ax.plot(vp, y, "o-", ms=2, label=f"particles φ = {PHI.get(stem[-1], 15000)}")
+            if col(r.prof, P_Y) is None:
+                ylabel = "r / R"
+            ax.plot(vp, y, "o-", ms=2, label=f"{case_label(stem)}, φ = {phi(stem)}: particles")
             if uf is not None and not fluid_done:
-                ax.plot(uf, y, "k--", lw=1, label="fluid")
+                ax.plot(uf, y, "k--", lw=1, label=f"{case_label(stem)}: fluid")
                 fluid_done = True
         ax.set_title(label, fontsize=9)
         ax.set_xlabel("v_x / U")
+        ax.legend(fontsize=6)
     axes[0][0].set_ylabel(ylabel)
-    axes[0][0].legend(fontsize=6)
-    return savefig(fig, fname, base)
+    return savefig(fig, fname, base, [s for _, names in groups for s in names])
 
 
 def fig_pressure(runs, names, fname, base):
+    names = present(runs, names)
+    if not names:
+        return None
     fig, ax = plt.subplots(figsize=(5, 3.2))
     for stem in names:
-        r = runs.get(stem)
-        if not r or not r.pres:
-            continue
-        t = col(r.pres, "time")
-        dp = col(r.pres, "dp_over_dp0", "dp_ratio")
+        r = runs[stem]
+        t = col(r.pres, DP_TIME)
+        dp = col(r.pres, DP_RATIO)
         if t is not None and dp is not None:
-            ax.plot(r.t_dimless(t), dp, label=stem.replace("_", " "))
+            ax.plot(r.t_dimless(t), dp, label=case_label(stem))
     ax.set_xlabel("t_3D = U t / (2R)")
     ax.set_ylabel("Δp / Δp0")
     ax.legend(fontsize=7)
-    return savefig(fig, fname, base)
+    return savefig(fig, fname, base, names)
 
 
 def fig_fluid_profile(runs, names, fname, base):
+    names = present(runs, names)
+    if not names:
+        return None
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
     for stem in names:
-        r = runs.get(stem)
-        if not r or not r.fprof:
-            continue
-        t = col(r.fprof, "time")
-        y = col(r.fprof, "y_over_w", "y")
-        u = col(r.fprof, "ux_over_u", "fluid_ux_over_u", "ux")
+        r = runs[stem]
+        t = col(r.fprof, F_TIME)
+        y = col(r.fprof, F_Y)
+        u = col(r.fprof, F_U)
         if y is None or u is None:
             continue
         last = t == t.max() if t is not None else np.ones_like(y, bool)
-        ax.plot(u[last], y[last], "o-", ms=2, label=stem.replace("_", " "))
+        ax.plot(u[last], y[last], "o-", ms=2, label=case_label(stem))
     yy = np.linspace(0, 1, 101)
-    ax.plot(2 * (1 - (2 * yy - 1) ** 2), yy, "k--", lw=1, label="Hagen–Poiseuille 2U(1−r²/R²)")
+    ax.plot(2 * (1 - (2 * yy - 1) ** 2), yy, "k--", lw=1, label="Hagen–Poiseuille 2U(1−r²/R²)",
+            gid=REFERENCE)
     ax.set_xlabel("u_x / U at x/2R = 6")
     ax.set_ylabel("y / 2R")
     ax.legend(fontsize=7)
-    return savefig(fig, fname, base)
+    return savefig(fig, fname, base, names)
 
 
 # ----------------------------------------------------------------------------- report
@@ -344,7 +474,7 @@ def write_report(sets, refs, stiff, figs, args):
     add("|---|---|---|---|---|---|---|---|---|")
     for sname, runs in sets.items():
         for stem, r in sorted(runs.items()):
-            t = col(r.series, "time")
+            t = col(r.series, S_TIME)
             tend = float(t[-1]) if t is not None and len(t) else math.nan
             _, n = r.ntot()
             add(f"| {sname} | {stem} | {r.status} | {fmtv(r.wall, '.0f')} | {fmtv(tend, '.3g')} | "
@@ -385,13 +515,13 @@ def write_report(sets, refs, stiff, figs, args):
         add("")
         add("![stiffness](paper/stiffness.png)\n")
     (DOCS / "paper-comparison.md").write_text("\n".join(L) + "\n")
-    print("wrote docs/paper-comparison.md")
+    print(f"wrote {DOCS / 'paper-comparison.md'}")
 
 
 def clog_time(r, share=0.95):
     """First t_2D from which every later row has ≥ share of the particles wall-attached."""
     t, n = r.ntot()
-    w = col(r.agg, "wall_particles")
+    w = col(r.agg, A_WALL)
     if w is None or len(t) == 0:
         return math.nan
     frac = np.where(n > 0, w / np.maximum(n, 1), 0.0)
@@ -421,7 +551,7 @@ def full_length_findings(fq, refs):
         ref = refs.get(family(stem), math.nan)
         w = r.wall_particles_end()
         share = w / n[-1] if len(n) and n[-1] > 0 else math.nan
-        delays = col(r.series, "particles_inject_delays")
+        delays = col(r.series, S_DELAYS)
         clog[stem] = clog_time(r)
         t.append(f"| {stem} | {r.status} | {fmtv(r.t_end_dimless(), '.1f')} | "
                  f"{fmtv(r.mean_ntot(10.0) / ref)} | "
@@ -567,7 +697,7 @@ def findings(q, refs):
         r = q.get(stem)
         if not r or not r.pres:
             continue
-        dp = col(r.pres, "dp_over_dp0", "dp_ratio")
+        dp = col(r.pres, DP_RATIO)
         if dp is None or len(dp) < 4:
             continue
         n = len(dp)
@@ -654,7 +784,8 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
 """
 
 
-def main():
+def main(argv=None):
+    global OUT, DOCS, FIG
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
     ap.add_argument("--threads", type=int, default=2)
@@ -667,8 +798,13 @@ def main():
                     help="E* values of the stiffness series (Pa)")
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--report-only", action="store_true")
-    a = ap.parse_args()
-    argv = sys.argv[1:]
+    ap.add_argument("--out-dir", default=str(OUT), help="the runs (default out/paper)")
+    ap.add_argument("--docs-dir", default=str(DOCS),
+                    help="where paper-comparison.md and paper/*.png go (default docs)")
+    argv = sys.argv[1:] if argv is None else list(argv)
+    a = ap.parse_args(argv)
+    OUT, DOCS = Path(a.out_dir).resolve(), Path(a.docs_dir).resolve()
+    FIG = DOCS / "paper"
     names = [s for s in a.only.split(",") if s] or stems()
     quick_dir = ROOT / "inputs/paper/quick"
     if not a.report_only:
@@ -714,39 +850,46 @@ def main():
     q = sets.get("quick", {})
     base = OUT / "quick"
     figs = []
+
+    def add_fig(caption, path):
+        if path is None:
+            print(f"skipped (none of its runs): {caption}")
+        else:
+            figs.append((caption, path))
+
     if q:
         for s in "ABC":
-            figs.append((f"Fig. 6 analogue: %Aggregate at x/H = 2, 4, 6, 2D, Re = {RE[s]} (quick)",
-                         fig_aggregates(q, [f"2d_{s}{k}" for k in "1234"], f"2D Re = {RE[s]}",
-                                        f"fig6_2d_{s}.png", base)))
-        figs.append(("Fig. 7 analogue: N̄_tot against t_2D (quick)",
-                     fig_ntot(q, [(f"Re = {RE[s]}", [f"2d_{s}{k}" for k in "1234"]) for s in "ABC"],
-                              refs, "fig7_ntot_2d.png", base, "t_2D = U t / H")))
-        figs.append(("Fig. 8 analogue: particle and fluid velocity profiles, 2D (quick)",
-                     fig_profiles(q, [(f"Re = {RE[s]}", [f"2d_{s}{k}" for k in "1234"]) for s in "ABC"],
-                                  "fig8_profiles_2d.png", base, "y / H")))
-        figs.append(("Fig. 10 analogue: velocity profiles, 3D one-way (quick)",
-                     fig_profiles(q, [("3D Re = 0.75", [f"3d_A{k}" for k in "1234"])],
-                                  "fig10_profiles_3d.png", base, "y / 2R")))
-        figs.append(("Fig. 11 analogue: %Aggregate, 3D one-way (quick)",
-                     fig_aggregates(q, [f"3d_A{k}" for k in "1234"], "3D one-way, Re = 0.75",
-                                    "fig11_3d.png", base)))
-        figs.append(("Fig. 13 analogue: one-way (A.4) against two-way (D.1, D.2), 3D (quick)",
-                     fig_aggregates(q, ["3d_A4", "3d_D1", "3d_D2"], "3D one-way vs two-way",
-                                    "fig13_oneway_twoway.png", base)))
-        figs.append(("Fig. 15 analogue: fluid velocity at x/2R = 6, two-way (quick)",
-                     fig_fluid_profile(q, ["3d_D1", "3d_D2"], "fig15_fluid_profile.png", base)))
-        figs.append(("Fig. 16 analogue: Δp/Δp0 against t_3D, two-way (quick)",
-                     fig_pressure(q, ["3d_D1", "3d_D2"], "fig16_pressure.png", base)))
+            add_fig(f"Fig. 6 analogue: %Aggregate at x/H = 2, 4, 6, 2D, Re = {RE[s]} (quick)",
+                    fig_aggregates(q, [f"2d_{s}{k}" for k in "1234"], f"2D Re = {RE[s]}",
+                                   f"fig6_2d_{s}.png", base))
+        add_fig("Fig. 7 analogue: N̄_tot against t_2D (quick)",
+                fig_ntot(q, [(f"Re = {RE[s]}", [f"2d_{s}{k}" for k in "1234"]) for s in "ABC"],
+                         refs, "fig7_ntot_2d.png", base, "t_2D = U t / H"))
+        add_fig("Fig. 8 analogue: particle and fluid velocity profiles, 2D (quick)",
+                fig_profiles(q, [(f"Re = {RE[s]}", [f"2d_{s}{k}" for k in "1234"]) for s in "ABC"],
+                             "fig8_profiles_2d.png", base, "y / H"))
+        add_fig("Fig. 10 analogue: velocity profiles, 3D one-way (quick)",
+                fig_profiles(q, [("3D Re = 0.75", [f"3d_A{k}" for k in "1234"])],
+                             "fig10_profiles_3d.png", base, "y / 2R"))
+        add_fig("Fig. 11 analogue: %Aggregate, 3D one-way (quick)",
+                fig_aggregates(q, [f"3d_A{k}" for k in "1234"], "3D one-way, Re = 0.75",
+                               "fig11_3d.png", base))
+        add_fig("Fig. 13 analogue: one-way (A.4) against two-way (D.1, D.2), 3D (quick)",
+                fig_aggregates(q, ["3d_A4", "3d_D1", "3d_D2"], "3D one-way vs two-way",
+                               "fig13_oneway_twoway.png", base))
+        add_fig("Fig. 15 analogue: fluid velocity at x/2R = 6, two-way (quick)",
+                fig_fluid_profile(q, ["3d_D1", "3d_D2"], "fig15_fluid_profile.png", base))
+        add_fig("Fig. 16 analogue: Δp/Δp0 against t_3D, two-way (quick)",
+                fig_pressure(q, ["3d_D1", "3d_D2"], "fig16_pressure.png", base))
     fq = sets.get("full_quick", {})
     if fq:
         frefs = refs  # the quick references' steady counts (see the --full-quick runs above)
-        figs.append(("Full physical time at the quick decks' stiffness: N̄_tot against t_2D",
-                     fig_ntot(fq, [("full length", sorted(fq))], frefs, "fig7_ntot_full.png",
-                              OUT / "full_quick", "t_2D = U t / H")))
-        figs.append(("Full physical time: %Aggregate at x/H = 2, 4, 6",
-                     fig_aggregates(fq, sorted(fq), "full length (quick stiffness)",
-                                    "fig6_full.png", OUT / "full_quick")))
+        add_fig("Full physical time at the quick decks' stiffness: N̄_tot against t_2D",
+                fig_ntot(fq, [("full length", sorted(fq))], frefs, "fig7_ntot_full.png",
+                         OUT / "full_quick", "t_2D = U t / H"))
+        add_fig("Full physical time: %Aggregate at x/H = 2, 4, 6",
+                fig_aggregates(fq, sorted(fq), "full length (quick stiffness)",
+                               "fig6_full.png", OUT / "full_quick"))
     stiff = []
     if (OUT / "stiffness").exists():
         for E in ("6.5e6", "6.5e5", "6.5e4", "1e9"):
@@ -759,11 +902,12 @@ def main():
             for E, r in stiff:
                 ax.scatter(r.wall, r.mean_ntot(r.t_end_dimless() / 2) / ref,
                            label=f"E* = {float(E):.3g} Pa")
+            ax.set_title(f"{case_label('2d_A4')} (quick deck), E* varied", fontsize=9)
             ax.set_xscale("log")
             ax.set_xlabel("wall time (s, 2 threads)")
             ax.set_ylabel("N̄_tot over the window")
             ax.legend(fontsize=7)
-            savefig(fig, "stiffness.png", OUT / "stiffness")
+            savefig(fig, "stiffness.png", OUT / "stiffness", ["2d_A4"])
     write_report(sets, refs, stiff, figs, argv)
     return 0
 

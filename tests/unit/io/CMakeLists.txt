@@ -37,3 +37,12 @@ if(LBDEM_SYSTEM_PYTHON AND LBDEM_WITH_COUPLING AND LBDEM_WITH_ANALYSIS)
                    $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/csv_columns)
   set_tests_properties(test_csv_columns PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+
+# tools/paper_report.py --report-only on a synthetic run tree with the headers of
+# tools/csv_columns.json: every figure has data, every legend names its case, no verdict unmeasured
+if(LBDEM_SYSTEM_PYTHON)
+  add_test(NAME test_paper_report
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_report.py
+                   ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/paper_report)
+  set_tests_properties(test_paper_report PROPERTIES LABELS unit TIMEOUT 120)
+endif()

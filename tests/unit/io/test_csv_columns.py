@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+
 lbdem, root, work = sys.argv[1], Path(sys.argv[2]), Path(sys.argv[3])
 sys.path.insert(0, str(root / "tools"))
 import csv_columns as cc  # noqa: E402

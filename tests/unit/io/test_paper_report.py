@@ -1,0 +1,198 @@
+#!/usr/bin/python3
+"""CTest test_paper_report: tools/paper_report.py --report-only on a small synthetic run tree
+(every case of inputs/paper/quick/, the references, two full-length runs, the stiffness series)
+whose CSVs have the headers of tools/csv_columns.json — the headers test_csv_columns checks
+against a real lbdem run. Asserts that every figure is written, that no axes is empty and that
+every legend names its case (check_figure), that no verdict of the page is "not measured", and
+that the check refuses an empty axes, a figure with only a guide line, a curve that names no
+case, and a profiles.csv with the old lower-case names (the defect that left Figs. 8, 10 and 15
+empty).
+
+usage: test_paper_report.py TOOLS_DIR WORK_DIR"""
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+
+tools, work = Path(sys.argv[1]).resolve(), Path(sys.argv[2])
+sys.path.insert(0, str(tools))
+import csv_columns as cc  # noqa: E402
+import paper_report as pr  # noqa: E402
+
+shutil.rmtree(work, ignore_errors=True)
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL:", what)
+
+
+def write_csv(path, header, rows):
+    with open(path, "w") as f:
+        f.write(",".join(header) + "\n")
+        for r in rows:
+            f.write(",".join(format(v, ".10g") for v in r) + "\n")
+
+
+def table(header, **cols):
+    """rows for `header` from columns given by name (the rest 0): a typo in a name given here
+    that the definition does not have fails at once."""
+    for k in cols:
+        assert k in header, (k, header)
+    n = len(next(iter(cols.values())))
+    return [[cols[h][i] if h in cols else 0.0 for h in header] for i in range(n)]
+
+
+def synthetic_run(d, stem, t_dimless_end, k=1.0, status="completed"):
+    """A run folder of `stem` (2d_*, 3d_A*, 3d_D*) up to t_2D or t_3D = t_dimless_end; k scales
+    the adhesion-like trends so that the cases differ."""
+    d.mkdir(parents=True)
+    dim, case = stem.split("_")
+    two_way = case.startswith("D")
+    W = pr.H if dim == "2d" else pr.TWO_R
+    T = t_dimless_end * W / pr.U[pr.letter(stem)]
+    groups = ["particles", "particles_injection", "fluid", "analysis"]
+    if two_way:
+        groups.insert(2, "coupling_two_way")
+    n_inf = 600.0 * (1 + 0.1 * k)
+    t = np.linspace(0, T, 60)
+    n = n_inf * (1 - np.exp(-3 * t / T))
+    write_csv(d / "series.csv", cc.series_columns(groups),
+              table(cc.series_columns(groups), step=np.arange(len(t)), time=t, particles_n=n,
+                    particles_frozen=0.05 * k * n, particles_wall_contacts=0.08 * k * n,
+                    particles_inject_delays=np.floor(k * t / T), analysis_n_tot=n))
+    ta = np.linspace(0, T, 200)
+    na = n_inf * (1 - np.exp(-3 * ta / T))
+    h = cc.columns("aggregates.csv")
+    write_csv(d / "aggregates.csv", h, table(h, time=ta, n_tot=na, wall_particles=0.1 * k * na))
+    h = cc.columns("crossings.csv")
+    rows = []
+    for p, x in enumerate([2.0, 4.0, 6.0]):
+        s = np.arange(1, 21)
+        c = np.round(1000 * (0.2 + 0.1 * k) ** (s - 1))
+        rows += table(h, plane=[p] * 20, x_over_W=[x] * 20, size=s,
+                      size_open=(s == 20).astype(float), count=c,
+                      percent_aggregates=100 * c / c.sum())
+    write_csv(d / "crossings.csv", h, rows)
+    variant = "slab_two_way" if two_way else "slab_one_way"
+    h = cc.columns("profiles.csv", variant)
+    y = (np.arange(40) + 0.5) / 40
+    shape = 1.5 * (1 - (2 * y - 1) ** 2)
+    write_csv(d / "profiles.csv", h,
+              table(h, bin=np.arange(40), y_over_W=y, particle_vx_over_U=(0.9 - 0.01 * k) * shape,
+                    fluid_ux_over_U=shape, particle_samples=np.full(40, 100.0),
+                    fluid_samples=np.full(40, 5.0), U=np.full(40, pr.U[pr.letter(stem)])))
+    h = cc.columns("pressure.csv")
+    write_csv(d / "pressure.csv", h,
+              table(h, time=ta, dp=1 + 0.1 * ta / T, dp_over_dp0=1 + 0.1 * ta / T))
+    h = cc.columns("fluid_profile.csv")
+    yf = (np.arange(25) + 0.5) / 25
+    rows = []
+    for tb in (T / 2, T):
+        rows += table(h, time=np.full(25, tb), y_over_W=yf, ux_over_U=2 * (1 - (2 * yf - 1) ** 2))
+    write_csv(d / "fluid_profile.csv", h, rows)
+    (d / "run.json").write_text(json.dumps({
+        "status": status, "timings": {"wall_s": 100.0 * k},
+        "derived": {"DEM step": {"value": 8.1e-8, "unit": "s", "note": ""}}, "results": {}}))
+
+
+out, docs = work / "out", work / "docs"
+stems = pr.stems()
+check(len(stems) == 18, f"18 quick decks, found {len(stems)}")
+for stem in stems:
+    synthetic_run(out / "quick" / stem, stem, 15.0 if stem.startswith("2d") else 4.0,
+                  k=1.0 + int(stem[-1]) if not stem.startswith("3d_D") else 4.0)
+for fam in sorted({pr.family(s) for s in stems}):
+    stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
+    synthetic_run(out / "quick_ref" / fam, stem, 15.0 if fam.startswith("2d") else 4.0, k=0.5)
+synthetic_run(out / "full_quick" / "2d_A4", "2d_A4", 116.0, k=4.0, status="interrupted")
+synthetic_run(out / "full_quick" / "2d_C4", "2d_C4", 235.0, k=5.0)
+for i, E in enumerate(("6.5e6", "6.5e5", "6.5e4", "1e9")):
+    synthetic_run(out / "stiffness" / f"E{E}", "2d_A4", 15.0, k=1.0 + i)
+
+rc = pr.main(["--report-only", "--stiffness", "--out-dir", str(out), "--docs-dir", str(docs)])
+check(rc == 0, f"paper_report exit {rc}")
+expected = ["fig6_2d_A.png", "fig6_2d_B.png", "fig6_2d_C.png", "fig7_ntot_2d.png",
+            "fig8_profiles_2d.png", "fig10_profiles_3d.png", "fig11_3d.png",
+            "fig13_oneway_twoway.png", "fig15_fluid_profile.png", "fig16_pressure.png",
+            "fig7_ntot_full.png", "fig6_full.png", "stiffness.png"]
+saved = {s["name"]: s for s in pr.SAVED}
+for name in expected:
+    check((docs / "paper" / name).is_file(), f"{name} written")
+    check(name in saved, f"{name} went through check_figure")
+    for k, ax in enumerate(saved.get(name, {}).get("axes", [])):
+        check(ax["data"] > 0, f"{name} axes {k} has data")
+page = (docs / "paper-comparison.md").read_text() if (docs / "paper-comparison.md").exists() else ""
+for name in expected:
+    check(f"paper/{name}" in page, f"the page shows {name}")
+check("**not measured**" not in page,
+      "every verdict of the page measured (a column lookup that finds nothing says 'not measured')")
+
+
+def legend_of(name, axes=0):
+    return " | ".join(saved.get(name, {}).get("axes", [{}] * (axes + 1))[axes].get("legend", []))
+
+
+full = legend_of("fig7_ntot_full.png")
+check("2D A.4" in full and "2D C.4" in full, f"full-length N̄_tot legend names A.4 and C.4: {full}")
+for k, s in enumerate("ABC"):
+    leg = legend_of("fig7_ntot_2d.png", k)
+    check(all(f"2D {s}.{i}" in leg for i in "1234"), f"Fig. 7 axes {k} legend names 2D {s}.1–4: {leg}")
+    leg = legend_of("fig8_profiles_2d.png", k)
+    check(all(f"2D {s}.{i}" in leg for i in "1234"), f"Fig. 8 axes {k} legend names 2D {s}.1–4: {leg}")
+leg = legend_of("fig10_profiles_3d.png")
+check(all(f"3D A.{i}" in leg for i in "1234"), f"Fig. 10 legend names 3D A.1–4: {leg}")
+for name in ("fig15_fluid_profile.png", "fig16_pressure.png"):
+    leg = legend_of(name)
+    check("3D D.1" in leg and "3D D.2" in leg, f"{name} legend names D.1 and D.2: {leg}")
+
+
+# --- the check itself refuses what reached docs/ once
+def refused(build, cases, what):
+    fig, ax = pr.plt.subplots(1, 2)
+    build(ax)
+    try:
+        pr.check_figure(fig, what, cases)
+        check(False, f"check_figure refuses {what}")
+    except pr.EmptyFigureError as e:
+        print(f"refused as it should ({what}): {e}")
+    pr.plt.close(fig)
+
+
+def good_line(a, stem="2d_A4"):
+    a.plot([0, 1], [1, 2], label=pr.case_label(stem))
+    a.legend()
+
+
+refused(lambda ax: good_line(ax[0]), ["2d_A4"], "an empty second axes")
+refused(lambda ax: [good_line(ax[0]), ax[1].axhline(1, gid=pr.REFERENCE)], ["2d_A4"],
+        "an axes with only a guide line")
+refused(lambda ax: [good_line(ax[0]), ax[1].plot([0, 1], [math.nan, math.nan], label="2D A.1"),
+                    ax[1].legend()], ["2d_A4", "2d_A1"], "an axes whose line is all NaN")
+refused(lambda ax: [good_line(ax[0]), ax[1].plot([0, 1], [1, 2], label="φ = 15000"),
+                    ax[1].legend()], ["2d_A4", "2d_C4"], "a legend that names no case")
+refused(lambda ax: [good_line(ax[0]), good_line(ax[1], "2d_C4")], ["2d_A4", "2d_C4", "2d_B4"],
+        "a case shown nowhere")
+
+bad = work / "old_names" / "2d_A1"
+shutil.copytree(out / "quick" / "2d_A1", bad)
+text = (bad / "profiles.csv").read_text().split("\n", 1)
+(bad / "profiles.csv").write_text(text[0].replace("_W", "_w").replace("_U", "_u") + "\n" + text[1])
+try:
+    pr.fig_profiles({"2d_A1": pr.Run(bad, "2d_A1")}, [("Re = 0.75", ["2d_A1"])], "old_names.png",
+                    work / "old_names", "y / H")
+    check(False, "a profiles.csv with y_over_w / *_over_u (the old lookup) is refused")
+except pr.EmptyFigureError as e:
+    print(f"refused as it should (old column names): {e}")
+check(not (docs / "paper" / "old_names.png").exists(), "the refused figure is not written")
+
+print(f"test_paper_report: {len(failures)} failure(s)")
+sys.exit(1 if failures else 0)
