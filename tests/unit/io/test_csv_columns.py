@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """CTest test_csv_columns: short real runs of lbdem, one per module combination, and every CSV
 header they write compared with tools/csv_columns.json (the definition tools/paper_report.py
-reads its column names from), and every series.csv column looked up in docs/series.md's table.
+reads its column names from), every series.csv column looked up in docs/series.md's table and
+every analysis table's column in docs/analysis.md.
 A column renamed in the code, in the definition or in the doc fails here.
 
 usage: test_csv_columns.py LBDEM SOURCE_DIR WORK_DIR"""
@@ -61,6 +62,18 @@ check(documented == defined,
       f"docs/series.md's table and tools/csv_columns.json list the same series.csv columns "
       f"(only in the doc: {sorted(documented - defined)}, only in the json: "
       f"{sorted(defined - documented)})")
+
+# docs/analysis.md: each analysis table's section lists every column of the definition
+adoc = (root / "docs/analysis.md").read_text()
+for t in ANALYSIS + ["profiles.csv"]:
+    m = re.search(rf"^## {re.escape(t)}(.*?)(?=^## |\Z)", adoc, re.M | re.S)
+    check(m, f"docs/analysis.md has a section '## {t}'")
+    if not m:
+        continue
+    cells = " ".join(re.findall(r"^\| ([^|]+) \|", m.group(1), re.M))
+    names = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", cells))
+    lacking = [c for c in cc.all_columns(t) if c not in names]
+    check(not lacking, f"docs/analysis.md's {t} table lacks {lacking}")
 
 seen = set()
 for name, deck, sets, groups, profiles in CASES:
