@@ -145,6 +145,7 @@ struct RunState {
   std::string status = "running";
   std::string message;
   long step = 0;
+  long start_step = 0;  ///< the checkpoint's step on a restart (0: from the start)
   double wall_s = 0;
   double cell_updates = 0;
   int threads = 1;
@@ -165,9 +166,9 @@ void write_run_json(const std::filesystem::path& dir, const Deck& deck, const Re
   j += fmt::format("  \"results\": {},\n", values_json(st.results));
   j += fmt::format(
       "  \"timings\": {{\"wall_s\": {}, \"steps\": {}, \"planned_steps\": {}, \"dt\": {}, "
-      "\"cell_updates\": {}, \"mlups\": {}, \"threads\": {}}},\n",
+      "\"cell_updates\": {}, \"mlups\": {}, \"threads\": {}, \"start_step\": {}}},\n",
       json_number(st.wall_s), st.step, scene.steps, json_number(scene.dt),
-      json_number(st.cell_updates), json_number(mlups), st.threads);
+      json_number(st.cell_updates), json_number(mlups), st.threads, st.start_step);
   j += fmt::format(
       "  \"versions\": {{\"lbdem\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": {}, "
       "\"vtk\": {}, \"tomlplusplus\": \"{}.{}.{}\", \"eigen\": \"{}.{}.{}\"}}\n",
@@ -291,6 +292,7 @@ int run(const Deck& deck, const RunOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   RunState st;
   st.threads = omp_get_max_threads();
+  st.start_step = step0;
   const std::filesystem::path dir =
       opt.out_dir.empty() ? std::filesystem::path("out") / deck.source().stem() : opt.out_dir;
   std::filesystem::create_directories(dir);

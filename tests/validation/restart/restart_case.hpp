@@ -161,6 +161,17 @@ inline std::string output_diff(const fs::path& a, const fs::path& b) {
   return out;
 }
 
+/// An integer of run.json's "timings" object ("start_step", "steps", "threads"); -1 if absent.
+inline long run_json_timing(const fs::path& dir, const std::string& key) {
+  const std::string j = read_file(dir / "run.json");
+  const std::size_t t = j.find("\"timings\"");
+  if (t == std::string::npos) return -1;
+  std::smatch m;
+  const std::string rest = j.substr(t, j.find('}', t) - t);
+  if (!std::regex_search(rest, m, std::regex("\"" + key + "\": (-?[0-9]+)"))) return -1;
+  return std::stol(m[1]);
+}
+
 /// Copy a run folder (the restart continues in a copy, so the half run stays as it was).
 inline void copy_folder(const fs::path& from, const fs::path& to) {
   fs::remove_all(to);

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <variant>
@@ -65,9 +66,15 @@ double check_restart(const Case& c, long n, int threads, const std::string& tag)
                           << " thread(s): final states differ:" << sd;
   const std::string od = output_diff(dir / "full", dir / "cont");
   EXPECT_TRUE(od.empty()) << c.deck << " at " << threads << " thread(s): outputs differ:" << od;
-  // The restart really continued (it did not redo the first half): its run.json counts the
-  // wall time of both halves, and its series has every row of the uninterrupted run.
   EXPECT_EQ(read_file(dir / "full/series.csv"), read_file(dir / "cont/series.csv"));
+  // The restart really continued: it took only the steps after the checkpoint (run.json's
+  // start_step; a run that ignored --restart and began again at step 0 gives the same bits and
+  // would pass every comparison above), at the thread count asked for.
+  EXPECT_EQ(run_json_timing(dir / "full", "start_step"), 0) << c.deck;
+  EXPECT_EQ(run_json_timing(dir / "cont", "start_step"), n / 2) << c.deck << ": restarted run";
+  EXPECT_EQ(run_json_timing(dir / "cont", "steps"), n) << c.deck;
+  EXPECT_EQ(run_json_timing(dir / "cont", "threads"), threads) << c.deck;
+  EXPECT_EQ(run_json_timing(dir / "full", "threads"), threads) << c.deck;
   return full.wall_s + half.wall_s + cont.wall_s;
 }
 
@@ -135,11 +142,19 @@ TEST(Restart, CheckpointRightAfterAContactOnsetIsBitwise) {
   check_case(kOnsetWall, 40, "jkr_onset_wall");
 }
 
+/// The validation line of a test whose comparisons are bitwise: error 1 when anything failed.
+void print_pass_line(const std::string& name, double wall_s, const std::string& extra) {
+  test::print_validation(name, ::testing::Test::HasFailure() ? 1.0 : 0.0, wall_s, extra);
+}
+
 TEST(Restart, ResultsDoNotDependOnTheThreadCount) {
   // The premise of restarting at another thread count: 1 and 2 threads give the same bits.
   TempDir dir("threads");
+  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run(kDemBox, 300, 1, dir / "t1").rc, kExitOk);
   ASSERT_EQ(run(kDemBox, 300, 2, dir / "t2").rc, kExitOk);
+  EXPECT_EQ(run_json_timing(dir / "t1", "threads"), 1);
+  EXPECT_EQ(run_json_timing(dir / "t2", "threads"), 2) << "the 2-thread run ran on 1 thread";
   const std::string sd = state_diff(io::read_checkpoint(dir / "t1/checkpoint.h5"),
                                     io::read_checkpoint(dir / "t2/checkpoint.h5"));
   EXPECT_TRUE(sd.empty()) << sd;
@@ -147,17 +162,23 @@ TEST(Restart, ResultsDoNotDependOnTheThreadCount) {
   ASSERT_EQ(run(kDemBox, 150, 2, dir / "half2").rc, kExitOk);
   copy_folder(dir / "half2", dir / "cont1");
   ASSERT_EQ(run(kDemBox, 300, 1, dir / "cont1", dir / "cont1/checkpoint.h5").rc, kExitOk);
+  EXPECT_EQ(run_json_timing(dir / "half2", "threads"), 2);
+  EXPECT_EQ(run_json_timing(dir / "cont1", "start_step"), 150);
   const std::string sd2 = state_diff(io::read_checkpoint(dir / "t1/checkpoint.h5"),
                                      io::read_checkpoint(dir / "cont1/checkpoint.h5"));
   EXPECT_TRUE(sd2.empty()) << sd2;
   EXPECT_TRUE(output_diff(dir / "t1", dir / "cont1").empty());
+  print_pass_line("restart_threads_2_to_1",
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                  "steps=300 checkpoint_step=150");
 }
 
 TEST(Restart, StopFlagWritesACheckpointAndTheRestartIsBitwise) {
   // The path a SIGINT/SIGTERM takes, set deterministically: stop after step 137 (not on the
   // series schedule: the row and frame forced there are dropped again by the restart).
   TempDir dir("stop_flag");
-  ASSERT_EQ(run(kDemBox, 400, 1, dir / "full").rc, kExitOk);
+  const RunResult full = run(kDemBox, 400, 1, dir / "full");
+  ASSERT_EQ(full.rc, kExitOk);
   const RunResult stopped = run(kDemBox, 400, 1, dir / "stop", {}, 137);
   ASSERT_EQ(stopped.rc, kExitInterrupted);
   const std::string json = read_file(dir / "stop/run.json");
@@ -168,17 +189,21 @@ TEST(Restart, StopFlagWritesACheckpointAndTheRestartIsBitwise) {
   EXPECT_NE(series.find("\n137,"), std::string::npos) << "the stop step's row is written";
   const RunResult cont = run(kDemBox, 400, 1, dir / "stop", dir / "stop/checkpoint.h5");
   ASSERT_EQ(cont.rc, kExitOk);
+  EXPECT_EQ(run_json_timing(dir / "stop", "start_step"), 137) << "the restart began again";
   const std::string sd = state_diff(io::read_checkpoint(dir / "full/checkpoint.h5"),
                                     io::read_checkpoint(dir / "stop/checkpoint.h5"));
   EXPECT_TRUE(sd.empty()) << sd;
   const std::string od = output_diff(dir / "full", dir / "stop");
   EXPECT_TRUE(od.empty()) << od;
+  print_pass_line("restart_stop_flag", full.wall_s + stopped.wall_s + cont.wall_s,
+                  "steps=400 stopped_at=137");
 }
 
 TEST(Restart, PeriodicCheckpointsAndALongerRun) {
   // checkpoint_steps = 50: the checkpoint of step 150 continues a run that is extended from
   // 200 to 300 steps (a restart may extend the end).
   TempDir dir("periodic");
+  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run(kDemBox, 300, 1, dir / "full").rc, kExitOk);
   const std::vector<std::string> periodic{"output.checkpoint_steps=50",
                                           "output.checkpoint_at_end=false"};
@@ -188,14 +213,52 @@ TEST(Restart, PeriodicCheckpointsAndALongerRun) {
   ASSERT_EQ(run(kDemBox, 150, 1, dir / "mid", {}, -1, periodic).rc, kExitOk);
   copy_folder(dir / "mid", dir / "cont");
   ASSERT_EQ(run(kDemBox, 300, 1, dir / "cont", dir / "cont/checkpoint.h5").rc, kExitOk);
+  EXPECT_EQ(run_json_timing(dir / "cont", "start_step"), 150) << "the restart began again";
   const std::string sd = state_diff(io::read_checkpoint(dir / "full/checkpoint.h5"),
                                     io::read_checkpoint(dir / "cont/checkpoint.h5"));
   EXPECT_TRUE(sd.empty()) << sd;
   EXPECT_TRUE(output_diff(dir / "full", dir / "cont").empty());
+  print_pass_line("restart_periodic_checkpoint_longer_run",
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                  "steps=300 checkpoint_step=150");
+}
+
+TEST(Restart, APerturbedCheckpointChangesTheResult) {
+  // The control of the bitwise tests: one value of the checkpoint (particle 0's v_x, by a
+  // relative 1e-6) changed, the continued run must end elsewhere than the uninterrupted one. A
+  // restart that ignored its checkpoint (started again, or read nothing of it) ends where the
+  // uninterrupted run does and fails here.
+  TempDir dir("perturbed");
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(kDemBox, 300, 1, dir / "full").rc, kExitOk);
+  ASSERT_EQ(run(kDemBox, 150, 1, dir / "half").rc, kExitOk);
+  io::State ck = io::read_checkpoint(dir / "half/checkpoint.h5");
+  std::string vx_name;
+  for (const auto& [name, e] : ck.entries())
+    if (name.size() >= 8 && name.compare(name.size() - 8, 8, "store/vx") == 0) vx_name = name;
+  ASSERT_FALSE(vx_name.empty()) << "no particle velocity entry in the checkpoint";
+  std::vector<double> vx = ck.get<double>(vx_name);
+  ASSERT_FALSE(vx.empty());
+  ASSERT_NE(vx[0], 0.0);
+  vx[0] *= 1 + 1e-6;
+  ck.put(vx_name, vx);
+  copy_folder(dir / "half", dir / "cont");
+  io::write_checkpoint(dir / "cont/checkpoint.h5", ck);
+  ASSERT_EQ(run(kDemBox, 300, 1, dir / "cont", dir / "cont/checkpoint.h5").rc, kExitOk);
+  EXPECT_EQ(run_json_timing(dir / "cont", "start_step"), 150);
+  const io::State a = io::read_checkpoint(dir / "full/checkpoint.h5");
+  const io::State b = io::read_checkpoint(dir / "cont/checkpoint.h5");
+  EXPECT_FALSE(state_diff(a, b).empty()) << "the perturbed checkpoint continued to the same end";
+  const std::string x_name = vx_name.substr(0, vx_name.size() - 2) + "x";
+  EXPECT_NE(a.get<double>(x_name), b.get<double>(x_name)) << "the positions are the same";
+  print_pass_line("restart_perturbed_checkpoint_differs",
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                  fmt::format("steps=300 checkpoint_step=150 perturbed={}[0]", vx_name));
 }
 
 TEST(Restart, UnusableCheckpointsAreRefused) {
   TempDir dir("refuse");
+  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run(kDemBox, 40, 1, dir / "a").rc, kExitOk);
   const fs::path ck = dir / "a/checkpoint.h5";
   // another deck: a physics key differs (the message names it)
@@ -254,6 +317,9 @@ TEST(Restart, UnusableCheckpointsAreRefused) {
                 scene::Deck::from_file(input(kDemBox.deck), scene::full_schema(), legacy),
                 dir / "old.h5"),
             "");
+  print_pass_line("restart_unusable_checkpoints_refused",
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                  "cases=deck,beyond_end,at_end,truncated,legacy_keys");
 }
 
 }  // namespace
