@@ -121,7 +121,8 @@ TEST(DemValidation, AdhesiveCollisionStickingVelocity) {
   EXPECT_NEAR(Vs, 3.1875640781678753e-3, 1e-6);
   EXPECT_EQ(lo.results.at("stuck"), 1.0);
   EXPECT_EQ(hi.results.at("stuck"), 0.0);
-  // Bisection on the simulated threshold: must lie within 10 % of V_s.
+  // Bisection on the simulated threshold, 8 halvings of [0.9, 1.1] V_s: the threshold lies in
+  // the final interval, whose midpoint is within half its width, 0.2/2⁹ = 3.9e-4, of it.
   double a = 0.9, b = 1.1;
   double wall = lo.wall_s + hi.wall_s;
   for (int it = 0; it < 8; ++it) {
@@ -131,10 +132,21 @@ TEST(DemValidation, AdhesiveCollisionStickingVelocity) {
     (r.results.at("stuck") == 1.0 ? a : b) = m;
   }
   const double Vsim = 0.5 * (a + b) * Vs;
-  const double err = std::fabs(Vsim - Vs) / Vs;
+  // V_s from the closed form, computed here (not the probe's): physics.md §4.3, F_c = 3πγR*,
+  // a₀ = (9πγR*²/E*)^{1/3}, δ_c = a₀²/(2·6^{1/3}R*), V_s = 1.368 √(F_c δ_c/m*), with the deck's
+  // d = 10 µm, ρ = 2600, E* = 6.5 MPa, γ = 8.29e-5 J/m² (R* = r/2, m* = m/2).
+  const double r = 5e-6, Rs = 0.5 * r, gamma = 8.29e-5, E = 6.5e6;
+  const double m_eff = 0.5 * 2600.0 * 4.0 / 3.0 * M_PI * r * r * r;
+  const double Fc = 3 * M_PI * gamma * Rs, a0 = std::cbrt(9 * M_PI * gamma * Rs * Rs / E);
+  const double dc = a0 * a0 / (2 * std::cbrt(6.0) * Rs);
+  const double Vs_closed = 1.368 * std::sqrt(Fc * dc / m_eff);
+  const double err = std::fabs(Vsim / Vs_closed - 1);
   print_validation("dem_jkr_sticking_velocity", err, wall,
-                   fmt::format("V_sim={:.6g} V_s={:.6g}", Vsim, Vs));
-  EXPECT_LT(err, 0.1);
+                   fmt::format("V_sim={:.6g} V_s={:.6g} V_s_probe={:.6g}", Vsim, Vs_closed, Vs));
+  // Bound: the bisection's resolution, its full width 0.2/2⁸ = 7.8e-4 (the midpoint is within
+  // half of it, plus 1.1e-4 for the rounding of 1.368 = √(2·0.9355) ≈ 1.36785): 8e-4. It was
+  // 0.1, which the bracketing at 0.9 and 1.1 V_s above already guaranteed.
+  EXPECT_LT(err, 8e-4);
 }
 
 TEST(DemValidation, AdhesiveRestitutionCurve) {
