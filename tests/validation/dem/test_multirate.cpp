@@ -2,18 +2,20 @@
 // fast path gives the answers of the plain single-rate step.
 //  1. Two particles in the developed channel flow, at heights 0.6 d apart, the faster one
 //     catching up (shear-induced approach), touching and sticking (φ = 15000, E* = 6.5 MPa, the
-//     paper's particles): contact time and trajectories of the multi-rate run within 1e-4 of the
-//     single-rate run at the same contact step; the single-rate run at a 10× smaller step is
-//     printed beside both as the measure of the integration error itself.
-//  2. The 2D bench scene (≈ 640 particles, random fill, freeze walls): the multi-rate run stays
-//     on the single-rate trajectories over a slice in which contacts form and particles freeze
+//     paper's particles): the multi-rate run touches at the same fluid step as the single-rate
+//     run and its trajectories stay within a tenth of the integration error (the single-rate
+//     run at a 10× smaller step against the single-rate run) of the single-rate ones.
+//  2. The 2D bench scene (≈ 640 particles, random fill, freeze walls) settling under 10 g so that
+//     particles reach the bottom wall and freeze within the slice: the multi-rate run stays on
+//     the single-rate trajectories over a slice in which contacts form and particles freeze
 //     (positions within 1e-6 d), it really took free flights, and it is bitwise the same on 1
 //     and 2 threads.
 //  3. The same scene over 0.06 s at E*/100 (the quick decks' stiffness: aggregates form within a
 //     test's time), five seeds: per seed, the multi-rate run's aggregate-size distribution
 //     (singlets, doublets, 3–4, ≥ 5) and wall-attached count stay within the scatter of the
 //     single-rate runs over the five seeds (the runs part ways by chaos once contacts form, so
-//     the statistics, not the trajectories, must agree).
+//     the statistics, not the trajectories, must agree). Measured: every count equal, seed by
+//     seed; asserted so.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -165,10 +167,16 @@ TEST(Multirate, ShearPairTouchesAndSticksAsTheSingleRateStep) {
   EXPECT_LT(std::hypot(e[2] - e[0], e[3] - e[1]), kD);
   const double t_single = double(single.contact_step), t_multi = double(multi.contact_step),
                t_fine = double(fine.contact_step);
-  EXPECT_LE(std::abs(t_multi - t_single) / t_single, 1e-4)
-      << "contact at fluid step " << multi.contact_step << " vs " << single.contact_step;
+  // The same contact step: touching one fluid step late (1/13 476 of the run, which the old
+  // relative bound 1e-4 allowed) is the very error multi-rate must not make.
+  EXPECT_EQ(multi.contact_step, single.contact_step)
+      << "contact at fluid step " << t_multi << " vs " << t_single;
   const double err_mr = max_diff(multi, single), err_int = max_diff(fine, single);
-  EXPECT_LE(err_mr, 1e-4) << "multi-rate vs single-rate, max |Δx|/d over the run";
+  // Multi-rate must be far closer to the single-rate step than the integration error itself
+  // (measured 6.4e-9 against 4.95e-7): a tenth of it. A first-order free flight (x + v T,
+  // dropping the drag/force term) moves a particle by the integration error's order and fails.
+  EXPECT_GT(err_int, 0.0);
+  EXPECT_LE(err_mr, 0.1 * err_int) << "multi-rate vs single-rate, max |Δx|/d over the run";
   EXPECT_GT(multi.free_share, 0.5) << "the multi-rate run took no free flights: nothing tested";
   fmt::print(
       "shear pair: contact at fluid step single {} / multi-rate {} / single dt/10 {};\n"
@@ -194,8 +202,11 @@ struct BenchRun {
 BenchRun bench_run(bool multirate, int threads, long steps) {
   omp_set_num_threads(threads);
   const auto t0 = std::chrono::steady_clock::now();
+  // Gravity 10 g (no buoyancy: Stokes settling ρ_p g d²/(18μ) = 1.4 mm/s, 0.7 d in the 5 ms
+  // slice): the particles the random fill put that close to the bottom wall reach it and freeze.
   Run r = make(channel_deck(8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n"),
-               {fmt::format("particles.time_step.multirate={}", multirate)});
+               {fmt::format("particles.time_step.multirate={}", multirate),
+                "particles.gravity=[0.0, -98.1]"});
   r.solver().set_adaptive_team(false);
   for (long k = 0; k < steps; ++k) r.s.step();
   BenchRun b;
@@ -217,7 +228,8 @@ TEST(Multirate, BenchSceneFollowsTheSingleRateStepAndIsThreadIndependent) {
   const BenchRun multi = bench_run(true, 1, steps);
   const BenchRun multi2 = bench_run(true, 2, steps);
   omp_set_num_threads(2);
-  ASSERT_GT(single.stats.contacts + single.stats.frozen, 0) << "no contact formed: nothing tested";
+  ASSERT_GT(single.stats.contacts, 0) << "no contact formed: nothing tested";
+  ASSERT_GT(single.stats.frozen, 0) << "no particle froze: the freeze path was not tested";
   ASSERT_EQ(single.x.size(), multi.x.size());
   double err = 0;
   long differ = 0;
@@ -295,8 +307,11 @@ TEST(Multirate, AggregateStatisticsWithinTheScatterOfFiveSeeds) {
     for (int k = 0; k < 5; ++k) {
       const double d = std::abs(multi[k].v[c] - single[k].v[c]);
       worst = std::max(worst, d / sd);
-      EXPECT_LE(d, 2 * sd) << names[c] << ", seed " << k + 1 << ": multi-rate " << multi[k].v[c]
-                           << ", single-rate " << single[k].v[c] << ", seed scatter " << sd;
+      // Measured: equal for every seed and class (the old bound, 2 sd of the seeds, allowed
+      // several particles either way where the measured difference is 0).
+      EXPECT_EQ(multi[k].v[c], single[k].v[c])
+          << names[c] << ", seed " << k + 1 << ": multi-rate " << multi[k].v[c] << ", single-rate "
+          << single[k].v[c] << ", seed scatter " << sd;
       row += fmt::format(" {:.0f}/{:.0f}", single[k].v[c], multi[k].v[c]);
     }
     fmt::print("{:>14}: single/multi per seed{}; mean {:.1f}, seed sd {:.2f}\n", names[c], row,
