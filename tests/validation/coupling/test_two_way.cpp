@@ -539,6 +539,53 @@ TEST(TwoWayValidation, StokesSettlingSelfCorrection) {
 
 // ------------------------------------------------------------------ 4. hindered settling
 
+/// F_total(ε, Re_p) = F_A/ε per 3πμd_pU_s (F_A the model-A drag), typed here from the published
+/// forms (physics.md §5.4, the table's "F (as published)" and "model-A drag" columns), not taken
+/// from the code's total_force_factor: Stokes without a voidage function, K = 3πμd, F_total =
+/// ε⁻²; Di Felice 1994, F_A = ½C_d ρ_f (πd²/4) ε^(2−χ)|w|w, C_d = (0.63 + 4.8/√Re)², χ = 3.7 −
+/// 0.65 exp(−½(1.5 − log₁₀Re)²), i.e. F_total = C_d Re ε^(−1−χ)/24; Beetstra 2007 (F the drag
+/// without the mean-pressure part, F_total = F/ε); Tenneti 2011 (F the total force, as is).
+/// Checked below against the tabulated values of tests/unit/coupling/test_drag.cpp.
+double published_total_force(const std::string& drag, double eps, double re) {
+  const double phi = 1 - eps, e2 = eps * eps, e3 = e2 * eps;
+  if (drag == "stokes") return 1 / e2;
+  if (drag == "di_felice") {
+    const double l = 1.5 - std::log10(re);
+    const double chi = 3.7 - 0.65 * std::exp(-0.5 * l * l);
+    const double cd_re = std::pow(0.63 * std::sqrt(re) + 4.8, 2);  // C_d Re
+    return cd_re / 24 * std::pow(eps, -1 - chi);
+  }
+  if (drag == "beetstra") {
+    const double F = 10 * phi / e2 + e2 * (1 + 1.5 * std::sqrt(phi)) +
+                     0.413 * re / (24 * e2) *
+                         (1 / eps + 3 * phi * eps + 8.4 * std::pow(re, -0.343)) /
+                         (1 + std::pow(10.0, 3 * phi) * std::pow(re, -(1 + 4 * phi) / 2));
+    return F / eps;
+  }
+  if (drag == "tenneti")
+    return (1 + 0.15 * std::pow(re, 0.687)) / e3 + 5.81 * phi / e3 +
+           0.48 * std::cbrt(phi) / (e3 * eps) +
+           phi * phi * phi * re * (0.95 + 0.61 * phi * phi * phi / e2);
+  ADD_FAILURE() << "no published form typed for " << drag;
+  return 0;
+}
+
+TEST(TwoWayValidation, PublishedTotalForceMatchesTheTabulatedValues) {
+  // tests/unit/coupling/test_drag.cpp's values (Python from the papers' formulas, 17 digits).
+  const struct {
+    const char* drag;
+    double eps, re, want;
+  } rows[] = {
+      {"di_felice", 0.9, 0.01, 1.6165622833749853},  {"di_felice", 0.6, 1.0, 12.169202195025878},
+      {"di_felice", 0.4, 100.0, 225.15687912761385}, {"beetstra", 0.9, 0.01, 2.698844213660845},
+      {"beetstra", 0.6, 1.0, 19.738731992864945},    {"beetstra", 0.4, 100.0, 224.47353843089616},
+      {"tenneti", 0.9, 0.01, 2.517007358934612},     {"tenneti", 0.6, 1.0, 18.87998599899288},
+      {"tenneti", 0.5, 100.0, 81.41415640938699}};
+  for (const auto& r : rows)
+    EXPECT_NEAR(published_total_force(r.drag, r.eps, r.re), r.want, 1e-12 * r.want)
+        << r.drag << " eps " << r.eps << " Re " << r.re;
+}
+
 /// Homogeneous suspension settling at zero net volume flux, model A (physics.md §3.1, §6): per
 /// particle F_d − V_p ∇p̄ + (ρ_p − ρ_f)V_p g = 0 and for the fluid −ε∇p̄ − n F_d = 0 (mean
 /// pressure gradient ∇p̄ holding the suspension, the hydrostatic part taken out by buoyancy)
@@ -600,11 +647,11 @@ TEST(TwoWayValidation, HinderedSettlingConvention) {
   // 4³ particles in 8³ nodes (dx = 10 µm, τ = 1), ρ_p = 2600, d = 0.91–1.66 dx for φ_s =
   // 0.05–0.3, Re_p < 0.003. Transients: the particles relax in m/K ≤ 2.4 fluid steps and the
   // uniform fluid follows through the exchange; 300 steps, the last half averaged (its quarters
-  // agree to < 1e-4, asserted). Tolerance 2 %: with a uniform state the closure is evaluated
-  // exactly (at the measured Re_p), so the only errors are round-off and the weak
-  // compressibility (δρ ≈ 0 here); 2 % is the convention-test tolerance asked for and well below
-  // the factor 1/ε (5–43 %) that a wrong convention (F_A taken for F_total, or the mean
-  // pressure gradient missing on one phase) gives.
+  // agree to < 1e-4, asserted). The expected F_total is the published closure typed in this
+  // file (published_total_force), evaluated at the measured Re_p. Tolerance 1e-9: the state is
+  // exactly uniform, so what is left is round-off (measured ≤ 2.1e-15) and the weak
+  // compressibility (δρ ≈ 0 here); the old 2 %, against the code's own total_force_factor, let
+  // any convention error of that code through (a factor ε, or a 1 % coefficient).
   Threads one(1);
   struct RowOut {
     std::string name;
@@ -612,11 +659,9 @@ TEST(TwoWayValidation, HinderedSettlingConvention) {
   };
   std::vector<RowOut> rows;
   for (const char* drag : {"stokes", "beetstra", "tenneti", "di_felice"}) {
-    DragClosure cl;
-    ASSERT_TRUE(parse_drag_closure(drag, cl));
     for (double phi : {0.05, 0.1, 0.2, 0.3}) {
       const Hindered h = hindered(phi, drag, 300);
-      const double F = total_force_factor(cl, h.eps, h.re);
+      const double F = published_total_force(drag, h.eps, h.re);
       const double err = h.v * F / h.Ut - 1;
       const std::string name = fmt::format("two_way_hindered_{}_phi{:g}", drag, phi);
       print_validation(name, std::abs(err), h.wall_s,
@@ -629,7 +674,7 @@ TEST(TwoWayValidation, HinderedSettlingConvention) {
   }
   // (hold_suspension once put the particles' whole net weight on the fluid only, which
   // settled every row at U_t/(ε F_total); now the gradient acts on both phases.)
-  for (const RowOut& r : rows) EXPECT_LE(std::abs(r.err), 0.02) << r.name;
+  for (const RowOut& r : rows) EXPECT_LE(std::abs(r.err), 1e-9) << r.name;
 }
 
 // ------------------------------------------------------------------ 5./6. fixed beds
@@ -743,10 +788,8 @@ self_correction = "off"
   r.eps = 1 - phi_b;
   r.dpdx = (rho_eps * dV + vol) * body_force / V;
   r.re = kRhoF * d * r.us / kMu;
-  DragClosure cl;
-  parse_drag_closure(drag, cl);
   const double e3 = r.eps * r.eps * r.eps;
-  r.closure = 18 * kMu * phi_b * total_force_factor(cl, r.eps, r.re) * r.us / (d * d);
+  r.closure = 18 * kMu * phi_b * published_total_force(drag, r.eps, r.re) * r.us / (d * d);
   r.ergun = 150 * kMu * phi_b * phi_b * r.us / (e3 * d * d) +
             1.75 * kRhoF * phi_b * r.us * r.us / (e3 * d);
   r.ck = 180 * kMu * phi_b * phi_b * r.us / (e3 * d * d);
@@ -764,11 +807,14 @@ TEST(TwoWayValidation, FixedBedPressureDrop) {
   // cos²(π/k) per pass, leaving a spread of ε of ~1 %). Then ε = 0.5 and 0.4 (overlapping frozen
   // spheres at ε = 0.4: the unresolved model only sees volumes) at k = 2. B = 10⁵ N/m³ gives U_s ≈
   // 10–70 µm/s, Re_p < 1e-3. The bed relaxes at its drag rate β/ρ_f ≫ 1/Δt (semi-implicit drag), so
-  // 200 steps are steady (U_s changes < 1e-9 over the last 20, asserted). Tolerance 2 % (physics.md
-  // §6, "tests the coupling, not the closure"): what is left are the weak compressibility and the
-  // residual ε non-uniformity (second order in its spread: < 1e-4); a drive or drag convention
-  // off by a factor ε or φ_s fails by 40–150 %. Self-correction off: in a homogeneous bed the
-  // interpolated velocity already is the mean interstitial velocity the closure wants.
+  // 200 steps are steady (U_s changes < 1e-9 over the last 20, asserted). The closure is
+  // Beetstra as published, typed in this file (published_total_force), not the code's own
+  // total_force_factor. Tolerances from the analysis: exactly uniform rows (k = 1, 2, no
+  // passes: ε spread ≤ 6e-16) leave round-off and the weak compressibility, measured ≤ 2.7e-15:
+  // 1e-9; the filtered rows (k = 3, 4) keep a residual ε non-uniformity whose effect is second
+  // order in its spread (0.6 % and 1.1 %: measured 8.3e-6 and 3.2e-5, ≈ 0.25 s²): 1e-4. The old
+  // 2 % let a 1 % convention error of the code through. Self-correction off: in a homogeneous
+  // bed the interpolated velocity already is the mean interstitial velocity the closure wants.
   Threads one(1);
   struct Row {
     double phi;
@@ -786,7 +832,7 @@ TEST(TwoWayValidation, FixedBedPressureDrop) {
                     "U_s={:.4g} re_p={:.2g} eps_spread={:.2g} passes={} steps={} change={:.2g}",
                     b.dpdx, b.closure, b.dpdx / b.ergun - 1, b.dpdx / b.ck - 1, b.us, b.re,
                     b.eps_spread, row.passes, b.steps, b.change));
-    EXPECT_LE(std::abs(err), 0.02);
+    EXPECT_LE(std::abs(err), row.passes == 0 ? 1e-9 : 1e-4);
     EXPECT_LE(b.change, 1e-9);
     EXPECT_EQ(b.clamps, 0);
   }
