@@ -214,8 +214,11 @@ TEST(CouplingOneWay, TracersFollowPoiseuille) {
   // Stokes drag without Faxén terms). After 20 τ_p the lag e^{−20} = 2e-9 is gone and the
   // residual is the 4-point kernel's interpolation of the parabola, ½ u'' m₂ dx² ≈ −3.7 µm/s,
   // 0.09 % at the centre and 0.2 % at y = 0.11 H (printed as kernel_pred), plus the steady
-  // field's own error (~2e-6). The tolerance, 1 % of the local u, covers that with a
-  // margin of 5 and still fails for a lag of a few τ_p, a wrong drag or a wrong interpolation.
+  // field's own error. So the particle must move at the kernel-interpolated exact profile
+  // (computed here) to within the fluid's nodal error, as in LbmFieldMatchesAnalyticField: W_j ≥
+  // 0, Σ W_j = 1, so |v − Σ W_j u(y_j)| ≤ max|e_j| + lag·u, asserted ≤ 2 × linf_error·u_max +
+  // e^{−t/τ_p}·u (≈ 5e-6 of u_max; measured ≈ 2.4e-6). The old bound, 1 % of the local u, passed
+  // with a drag 4× too weak (lag e^{−5} = 0.7 %); a drag halved (lag e^{−10} = 4.5e-5) fails now.
   Threads one(1);
   auto c = Coupled::from_text(channel_deck("steady", "trt"));
   c.initialize();
@@ -223,15 +226,22 @@ TEST(CouplingOneWay, TracersFollowPoiseuille) {
   c.run(steps);
   const double t = c.particles().solver().time();
   const auto& p = c.store();
+  auto r = c.results();
+  const double umax = poiseuille(0.5 * kH), lag = std::exp(-t / kTauP);
+  ASSERT_GT(r["linf_error"], 0);
   ASSERT_EQ(p.size(), kHeights.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const double u = poiseuille(p.y[i]);
-    const double err = std::abs(p.vx[i] - u) / u;
-    const double pred = (kernel_interpolated(p.y[i]) - u) / u;
+    const double u = poiseuille(p.y[i]), uk = kernel_interpolated(p.y[i]);
+    const double err = std::abs(p.vx[i] - uk) / uk;
+    const double bound = 2 * r["linf_error"] * umax + lag * u;
+    const double pred = (uk - u) / u;
     print_validation(fmt::format("coupling_tracer_poiseuille_y{:.3f}H", p.y[i] / kH), err, c.wall_s,
-                     fmt::format("v={:.10g} u={:.10g} kernel_pred={:.3g} lag={:.2g} t/tau_p={:.3g}",
-                                 p.vx[i], u, pred, std::exp(-t / kTauP), t / kTauP));
-    EXPECT_LE(err, 1e-2) << "particle " << p.id[i] << " at y/H = " << p.y[i] / kH;
+                     fmt::format("v={:.10g} u={:.10g} u_kernel={:.10g} kernel_pred={:.3g} "
+                                 "bound_rel={:.3g} lag={:.2g} t/tau_p={:.3g}",
+                                 p.vx[i], u, uk, pred, bound / uk, lag, t / kTauP));
+    EXPECT_LE(std::abs(p.vx[i] - uk), bound)
+        << "particle " << p.id[i] << " at y/H = " << p.y[i] / kH << ": v = " << p.vx[i]
+        << ", kernel-interpolated u = " << uk;
     EXPECT_LE(std::abs(p.vy[i]), 1e-9 * u) << "no transverse motion in a straight channel";
   }
 }
