@@ -22,6 +22,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -260,13 +261,18 @@ TEST(AnalysisChannel, ProfilesMatchPoiseuilleInEveryBin) {
 }
 
 TEST(AnalysisChannel, TablesDoNotDependOnThreadCount) {
-  // A short adhesive variant (aggregates, crossings), stepped by the fluid every step (lbm):
-  // every table byte for byte equal with 1 and 2 OpenMP threads.
+  // A short adhesive variant stepped by the fluid every step (lbm): every table byte for byte
+  // equal with 1 and 2 OpenMP threads. 400 particles (area fraction 0.25: near neighbours touch
+  // within the 150 steps; with the earlier 60 no aggregate formed and aggregates.csv compared
+  // zeros): asserted that aggregates formed and crossings were counted, and that the 2-thread run
+  // had a team of 2.
   std::string text[2];
+  double max_aggregates[2] = {0, 0}, crossings[2] = {0, 0};
+  const auto t0 = std::chrono::steady_clock::now();
   for (int th : {1, 2}) {
     omp_set_num_threads(th);
     auto deck = scene::Deck::from_string(
-        channel_deck(60, 2e-4, "every = 5e-6\n"), scene::full_schema(),
+        channel_deck(400, 2e-4, "every = 5e-6\n"), scene::full_schema(),
         {"coupling.fluid_field=\"lbm\"", "simulation.steps=150", "fluid.body_force=[2800.0, 0.0]"},
         "<test>");
     scene::Scene s = scene::build_scene(deck);
@@ -275,6 +281,13 @@ TEST(AnalysisChannel, TablesDoNotDependOnThreadCount) {
     s.initialize();
     for (long k = 0; k < 150; ++k) s.step();
     s.analysis->finish();
+    EXPECT_EQ(lbdem::test::openmp_team(), th) << "the " << th << "-thread run had another team";
+    // Equal tables mean something only if they hold events: aggregates formed and crossed.
+    auto ag = read_csv(d / "aggregates.csv"), cr = read_csv(d / "crossings.csv");
+    ASSERT_GT(ag["aggregates"].size(), 1u);
+    max_aggregates[th - 1] = *std::max_element(ag["aggregates"].begin(), ag["aggregates"].end());
+    for (std::size_t q = 0; q < cr["count"].size(); ++q)
+      crossings[th - 1] += std::abs(cr["count"][q]) + cr["backward"][q];
     for (const char* t :
          {"aggregates.csv", "crossings.csv", "profiles.csv", "pressure.csv", "fluid_profile.csv"})
       text[th - 1] += read(d / t);
@@ -282,7 +295,14 @@ TEST(AnalysisChannel, TablesDoNotDependOnThreadCount) {
   }
   omp_set_num_threads(1);
   EXPECT_FALSE(text[0].empty());
+  EXPECT_GT(max_aggregates[0], 0) << "no aggregate formed: the tables compare headers";
+  EXPECT_GT(crossings[0], 0) << "nothing crossed a plane: crossings.csv compares zeros";
   EXPECT_EQ(text[0], text[1]);
+  lbdem::test::print_validation(
+      "analysis_channel_tables_threads", text[0] == text[1] ? 0.0 : 1.0,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+      fmt::format("max_aggregates={:.0f} crossings={:.0f} threads=1,2", max_aggregates[0],
+                  crossings[0]));
 }
 
 }  // namespace

@@ -104,6 +104,8 @@ struct Snapshot {
   std::size_t n = 0, pairs = 0;
   long contacts = 0;
   double wall_s = 0;
+  int dem_team = 0;  ///< threads of the DEM's last step team
+  int omp_team = 0;  ///< threads a parallel region gets in this run (the fluid's loops)
 };
 
 Snapshot run_with_threads(int threads, const std::string& deck, const std::vector<std::string>& set,
@@ -111,6 +113,9 @@ Snapshot run_with_threads(int threads, const std::string& deck, const std::vecto
   Threads t(threads);
   auto c = Coupled::from_file(deck, set);
   c.initialize();
+  // The full team on every DEM step (as tests/validation/dem/test_dem_threads.cpp): the adaptive
+  // team may fall back to one thread on a loaded machine, and the test would compare less.
+  c.particles().solver().set_adaptive_team(false);
   c.run(steps);
   Snapshot s;
   const auto& p = c.store();
@@ -123,6 +128,8 @@ Snapshot run_with_threads(int threads, const std::string& deck, const std::vecto
   s.contacts =
       c.particles().solver().stats().contacts + c.particles().solver().stats().wall_contacts;
   s.wall_s = c.wall_s;
+  s.dem_team = c.particles().solver().phase_times().team;
+  s.omp_team = lbdem::test::openmp_team();
   return s;
 }
 
@@ -186,7 +193,10 @@ TEST(CouplingConservation, ThreadDeterminism) {
     const Snapshot a = run_with_threads(1, k.deck, k.set, k.steps);
     const Snapshot b = run_with_threads(2, k.deck, k.set, k.steps);
     ASSERT_EQ(a.n, b.n) << k.name;
+    EXPECT_EQ(b.omp_team, 2) << k.name << ": the 2-thread run had no team of 2";
     if (k.parallel_dem) {
+      EXPECT_EQ(a.dem_team, 1) << k.name;
+      EXPECT_EQ(b.dem_team, 2) << k.name << ": the DEM of the 2-thread run ran on one thread";
       ASSERT_GT(a.n, dem::kParallelMin) << k.name;
       ASSERT_GT(a.pairs, dem::kParallelMin) << k.name;
       ASSERT_GT(a.contacts, 0) << k.name << " n=" << a.n << " pairs=" << a.pairs;
