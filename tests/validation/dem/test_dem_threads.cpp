@@ -156,6 +156,7 @@ TEST(DemThreads, AdaptiveTeamGivesTheSameBits) {
                                            scene::full_schema(), box512({}));
   const Snapshot a = run(deck, 1, 600);
   omp_set_num_threads(2);
+  const auto t0 = std::chrono::steady_clock::now();
   auto mod = dem::make_module(deck, scene::geometry_from_deck(deck));
   auto& pm = dynamic_cast<dem::ParticleModule&>(*mod);
   mod->initialize();
@@ -174,4 +175,9 @@ TEST(DemThreads, AdaptiveTeamGivesTheSameBits) {
       ++differ;
   }
   EXPECT_EQ(differ, 0);
+  print_validation(
+      "dem_threads_adaptive_team", static_cast<double>(differ),
+      a.wall_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+      fmt::format("particles={} steps=600 teams_seen={} wall_1thread_s={:.3g}", p.size(),
+                  teams_seen, a.wall_s));
 }

@@ -2,6 +2,8 @@
 // watchdog naming step, node and value when a run is driven unstable.
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "fluid_case.hpp"
 
 namespace lbdem::fluid::testing {
@@ -31,6 +33,7 @@ TEST(FluidValidation, MachAboveLimitRefused) {
   // Ū such that u_max = 1.5 Ū gives lattice Mach 0.4 at 20 nodes across, τ = 0.8
   const double dx = 0.25e-3 / 20, dt = 0.3 * dx * dx / 3e-6;
   const double u_mean = 0.4 / std::sqrt(3.0) / 1.5 * dx / dt;
+  const auto t0 = std::chrono::steady_clock::now();
   const auto d = load("channel_inlet_2d.toml", {fmt::format("fluid.inlet.velocity={}", u_mean)});
   const Report r = fluid_check(d);
   EXPECT_NEAR(derived(r, "lattice Mach"), 0.4, 1e-9);
@@ -39,7 +42,8 @@ TEST(FluidValidation, MachAboveLimitRefused) {
   ASSERT_NE(m, nullptr);
   EXPECT_NE(m->message.find("Mach"), std::string::npos);
   EXPECT_NE(m->message.find("fluid.tau"), std::string::npos);  // says what to change
-  print_validation("mach0.4_refused", r.refused() ? 0.0 : 1.0, 0.0,
+  print_validation("mach0.4_refused", r.refused() ? 0.0 : 1.0,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                    fmt::format("message=\"{}\"", m->message.substr(0, 60)));
   // Mach 0.2: warned, not refused
   const Report w = fluid_check(
@@ -49,6 +53,7 @@ TEST(FluidValidation, MachAboveLimitRefused) {
 }
 
 TEST(FluidValidation, TauLimits) {
+  const auto t0 = std::chrono::steady_clock::now();
   const Report r = fluid_check(load("poiseuille_2d.toml", {"fluid.tau=0.5"}));
   ASSERT_TRUE(r.refused());
   EXPECT_NE(find(r, Diagnostic::Level::kRefuse, "fluid.tau"), nullptr);
@@ -60,6 +65,9 @@ TEST(FluidValidation, TauLimits) {
   EXPECT_NE(w->message.find("trt"), std::string::npos);
   const Report t = fluid_check(load("poiseuille_2d.toml", {"fluid.tau=0.505"}));  // TRT: fine
   EXPECT_EQ(find(t, Diagnostic::Level::kWarning, "fluid.collision"), nullptr);
+  // error: 1 when a limit was not enforced as asserted above
+  print_validation("tau0.5_refused_bgk0.505_warned", ::testing::Test::HasFailure() ? 1.0 : 0.0,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 
 TEST(FluidValidation, WatchdogTripsOnRunaway) {
@@ -82,12 +90,14 @@ body_force = [1.0e6, 0.0]
 )",
                                           scene::full_schema());
   std::string what;
+  const auto t0 = std::chrono::steady_clock::now();
   try {
     run(d, {.watchdog_every = 50});
   } catch (const WatchdogError& e) {
     what = e.what();
   }
-  print_validation("watchdog_runaway", what.empty() ? 1.0 : 0.0, 0.0,
+  print_validation("watchdog_runaway", what.empty() ? 1.0 : 0.0,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                    fmt::format("message=\"{}\"", what.substr(0, 80)));
   ASSERT_FALSE(what.empty()) << "the watchdog did not trip";
   EXPECT_NE(what.find("step"), std::string::npos);
