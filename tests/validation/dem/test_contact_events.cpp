@@ -1,6 +1,7 @@
 // Issue 8's accuracy guard for the automatic step: head-on JKR impacts (pair and wall) at the
 // automatic DEM step against the same impact at a 100× smaller step, over impact speeds
-// 1e-5–1 m/s, φ = 15 and 15000 and both moduli (6.5 MPa and 1 GPa). Contact onset and break
+// 1e-5–1 m/s, φ = 15 and 15000 and both moduli (6.5 MPa and 1 GPa); undamped, both also against
+// the energy balance e = √(1 − (V_s/V)²) (stick at or below V_s). Contact onset and break
 // are located inside the step (docs/dem.md, "Contact events"); tools/jkr_impacts.py runs the
 // wider sweep (φ = 15, 150, 1500, 15000, half decades) into docs/jkr_impacts.md.
 #include <gtest/gtest.h>
@@ -19,6 +20,9 @@ using lbdem::test::run_deck;
 namespace {
 
 constexpr double kRhoP = 2600.0, kD = 10e-6, kU = 0.0058333;
+/// |e − e_analytic| allowed at dt/100 (undamped): measured ≤ 2.8e-6 over the 8 families' speeds
+/// above V_s (wall, 1 GPa, φ = 15000 the worst), so 1e-5.
+constexpr double kRefAnalytic = 1e-5;
 
 struct Impact {
   bool wall;
@@ -81,7 +85,17 @@ struct Family {
   double worst = 0, worst_near = 0, wall_s = 0;
   int cases = 0, mismatches = 0;
   std::string log;  ///< the cases whose outcome differs from dt/100's
+  // Undamped only: against the energy balance e = √(1 − (V_s/V)²) (stuck below V_s), V_s the
+  // closed form of the impact's constants (the probe's sticking_velocity, not simulated).
+  double analytic = 0;      ///< max |e − e_analytic| at the automatic step
+  double analytic_ref = 0;  ///< the same at dt/100
+  int analytic_mismatches = 0;
 };
+
+/// e of the energy balance (undamped JKR): 0 (stuck) at or below V_s.
+double restitution_analytic(double V, double Vs) {
+  return V > Vs ? std::sqrt(1 - (Vs / V) * (Vs / V)) : 0.0;
+}
 
 /// Every speed of the family: the decades 1e-5 … 1 m/s, and for the undamped law also
 /// 1.02, 1.05, 1.2 and 2 V_s. `near` collects |Δe| below 1.2 V_s apart. The automatic step
@@ -101,6 +115,17 @@ Family sweep(bool wall, double E, double phi, double e_in, const std::string& ex
     const double dt0 = automatic_step(c);
     const Outcome b = impact(c, dt0, dt0 / 100, extra);
     f.wall_s += b.wall_s;
+    const bool undamped = e_in == 1.0 && extra.empty();
+    const double e_an = restitution_analytic(V, b.Vs);
+    if (undamped) {
+      if (b.stuck != (V <= b.Vs ? 1.0 : 0.0)) {
+        ++f.analytic_mismatches;
+        f.log += fmt::format("V={} V_s={}: stuck {} at dt/100, energy balance {}\n", V, b.Vs,
+                             b.stuck, V <= b.Vs);
+      } else if (!b.stuck) {
+        f.analytic_ref = std::max(f.analytic_ref, std::fabs(b.e - e_an));
+      }
+    }
     for (double phase : kPhases) {
       const Outcome a = impact(c, dt0, 0, extra, phase);
       ++f.cases;
@@ -113,6 +138,8 @@ Family sweep(bool wall, double E, double phi, double e_in, const std::string& ex
             wall ? "wall" : "pair", E, phi, e_in, V, phase, a.stuck, b.stuck);
         continue;
       }
+      if (undamped && a.stuck == b.stuck && !a.stuck)
+        f.analytic = std::max(f.analytic, std::fabs(a.e - e_an));
       const double de = std::fabs(a.e - b.e);
       const bool near = V > a.Vs && V < 1.2 * a.Vs * (1 - 1e-9);
       double& worst = near ? f.worst_near : f.worst;
@@ -138,12 +165,20 @@ TEST(ContactEvents, UndampedImpactsMatchTheSmallStep) {
     for (double E : {6.5e6, 1e9})
       for (double phi : {15.0, 15000.0}) {
         const Family f = sweep(wall, E, phi, 1.0);
-        print_validation(name_of(wall, E, phi), f.worst, f.wall_s,
-                         fmt::format("near_threshold={:.4g} cases={} outcome_mismatches={}",
-                                     f.worst_near, f.cases, f.mismatches));
+        print_validation(
+            name_of(wall, E, phi), f.worst, f.wall_s,
+            fmt::format("near_threshold={:.4g} cases={} outcome_mismatches={} "
+                        "vs_analytic={:.4g} ref_vs_analytic={:.4g}",
+                        f.worst_near, f.cases, f.mismatches, f.analytic, f.analytic_ref));
         EXPECT_EQ(f.mismatches, 0) << f.log;
         EXPECT_LT(f.worst, 0.005) << name_of(wall, E, phi);
         EXPECT_LT(f.worst_near, 0.005) << name_of(wall, E, phi);
+        // Not only the same code at dt/100: the energy balance itself. Every outcome (stick
+        // below V_s, rebound above) as it predicts; e at the automatic step within the same
+        // 0.005 of it; at dt/100 within kRefAnalytic.
+        EXPECT_EQ(f.analytic_mismatches, 0) << f.log;
+        EXPECT_LT(f.analytic, 0.005) << name_of(wall, E, phi) << " against the energy balance";
+        EXPECT_LT(f.analytic_ref, kRefAnalytic) << name_of(wall, E, phi) << " at dt/100";
       }
 }
 
@@ -154,15 +189,16 @@ TEST(ContactEvents, HalfStepDashpotConvergesAtFirstOrder) {
   const Impact c{false, 6.5e6, 15.0, 0.5, 1e-3};
   const double dt0 = automatic_step(c);
   const Outcome ref = impact(c, dt0, dt0 / 100);
-  double err[2][3];
+  double err[2][3], wall = ref.wall_s;
   for (int p = 0; p < 2; ++p)
     for (int k = 0; k < 3; ++k) {
       const std::string dv = p ? "particles.contact.damping_velocity=half_step" : "";
       const Outcome r = impact(c, dt0, k == 0 ? 0 : dt0 / (1 << k), dv);
       const Outcome f = p ? impact(c, dt0, dt0 / 100, dv) : ref;
       err[p][k] = std::fabs(r.e - f.e);
+      wall += r.wall_s + (p ? f.wall_s : 0.0);
     }
-  print_validation("dem_jkr_damped_half_step_dashpot", err[1][0], 0,
+  print_validation("dem_jkr_damped_half_step_dashpot", err[1][0], wall,
                    fmt::format("predicted={:.3g},{:.3g},{:.3g} half_step={:.3g},{:.3g},{:.3g}",
                                err[0][0], err[0][1], err[0][2], err[1][0], err[1][1], err[1][2]));
   EXPECT_GT(err[1][0], 0.01);
