@@ -219,7 +219,11 @@ TEST(InjectorInsertion, CrowdedChannelSlabNeverOverlapsAndDelays) {
       for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += 1e-6;
   }
   const double t_end = t - 1e-6;
-  ASSERT_GT(p.size(), n0 + 25);
+  // Measured: 32 inserted (the draws are counter-based, keyed by the seed: the same count on
+  // every machine). The first version asked for > 40, which never held; it was lowered to > 25
+  // without a reason. ≥ 30 keeps 2 for a draw accepted or rejected by rounding at a tangency;
+  // fewer means the injector inserts less into the same gaps (e.g. gives up after fewer tries).
+  ASSERT_GE(p.size(), n0 + 30);
   expect_no_overlap(p, 2);
   for (std::size_t i = n0; i < p.size(); ++i) {
     EXPECT_GE(p.y[i] - p.r[i], 0.0);
