@@ -2,9 +2,9 @@
 // fast path gives the answers of the plain single-rate step.
 //  1. Two particles in the developed channel flow, at heights 0.6 d apart, the faster one
 //     catching up (shear-induced approach), touching and sticking (φ = 15000, E* = 6.5 MPa, the
-//     paper's particles): the multi-rate run touches at the same fluid step as the single-rate
-//     run and its trajectories stay within a tenth of the integration error (the single-rate
-//     run at a 10× smaller step against the single-rate run) of the single-rate ones.
+//     paper's particles), released at rest: the multi-rate run touches at the same fluid step as
+//     the single-rate run and its trajectories stay within a tenth of the integration error (the
+//     single-rate run at a 10× smaller step against the single-rate run) of the single-rate ones.
 //  2. The 2D bench scene (≈ 640 particles, random fill, freeze walls) settling under 10 g so that
 //     particles reach the bottom wall and freeze within the slice: the multi-rate run stays on
 //     the single-rate trajectories over a slice in which contacts form and particles freeze
@@ -127,7 +127,11 @@ mode = "list"
 positions = [{:.17g}, {:.17g}, {:.17g}, {:.17g}]
 )",
                                        x0, ya, x0 + 1.4 * kD, yb);
-  std::vector<std::string> set = {fmt::format("particles.time_step.multirate={}", multirate)};
+  // Released at rest (not at the fluid velocity): the pair accelerates to the flow over its
+  // τ_p = 14 µs (≈ 6 fluid steps), so the first windows' free flights carry the drag term
+  // e·K(u − v) that a tracer at its terminal velocity never has.
+  std::vector<std::string> set = {fmt::format("particles.time_step.multirate={}", multirate),
+                                  "coupling.initial_velocity=\"deck\""};
   if (dt_dem > 0) set.push_back(fmt::format("particles.time_step.dt={:.17g}", dt_dem));
   const auto t0 = std::chrono::steady_clock::now();
   Run r = make(channel_deck(4 * kH, init), set);
@@ -167,14 +171,15 @@ TEST(Multirate, ShearPairTouchesAndSticksAsTheSingleRateStep) {
   EXPECT_LT(std::hypot(e[2] - e[0], e[3] - e[1]), kD);
   const double t_single = double(single.contact_step), t_multi = double(multi.contact_step),
                t_fine = double(fine.contact_step);
-  // The same contact step: touching one fluid step late (1/13 476 of the run, which the old
-  // relative bound 1e-4 allowed) is the very error multi-rate must not make.
+  // The same contact step: touching one fluid step late (1/13 482 of the run, which the old
+  // relative bound 1e-4 allowed; a first-order free flight x + vT does exactly that) is the very
+  // error multi-rate must not make.
   EXPECT_EQ(multi.contact_step, single.contact_step)
       << "contact at fluid step " << t_multi << " vs " << t_single;
   const double err_mr = max_diff(multi, single), err_int = max_diff(fine, single);
   // Multi-rate must be far closer to the single-rate step than the integration error itself
-  // (measured 6.4e-9 against 4.95e-7): a tenth of it. A first-order free flight (x + v T,
-  // dropping the drag/force term) moves a particle by the integration error's order and fails.
+  // (measured 1.3e-8 against 9.1e-7): a tenth of it. Dropping the flight's drag term (x + vT)
+  // gives 6.4e-4, the constant-force flight (ψ = 1/2) 5.6e-5, which the old 1e-4 let through.
   EXPECT_GT(err_int, 0.0);
   EXPECT_LE(err_mr, 0.1 * err_int) << "multi-rate vs single-rate, max |Δx|/d over the run";
   EXPECT_GT(multi.free_share, 0.5) << "the multi-rate run took no free flights: nothing tested";
