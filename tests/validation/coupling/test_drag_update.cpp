@@ -9,12 +9,13 @@
 //     to the K change that holding it for a fluid step implies. At Re_p ~ 1e-5 Beetstra's slip
 //     term, 0.413 Re_p/(24 ε²)·(…), changes K by ~1e-7 relative while the slip relaxes within a
 //     fluid step, so the positions differ by far less than 1e-6 d: measured 3.8e-9 d, asserted
-//     ≤ 3e-8 d (8×; and the fluid's mean velocity ≤ 1e-8 relative).
+//     ≤ 1.5e-8 d (4×; a K kept from the first fluid step on gives 1.9e-8), and the fluid's mean
+//     velocity ≤ 1e-8 relative.
 //  2. fluid_step with multi-rate against fluid_step single-rate: positions within 5e-10 d
 //     (measured 4.6e-11 d, 11×), the same contact count, and the windows really opened (free
 //     share > 0.5); with sub_step none opens (K depends on v).
-// (Both bounds were 1e-6 d, 260× and 22 000× the measured values: a K left stale from the
-// previous fluid step passed them.)
+// (Both bounds were 1e-6 d, 260× and 22 000× the measured values: a stale K passed the first, a
+// constant-force free flight, ψ = 1/2, at 7.8e-7 d the second.)
 #include <gtest/gtest.h>
 
 #include <array>
@@ -98,8 +99,8 @@ TEST(DragUpdate, FluidStepHoldsKWithinItsToleranceAndOpensMultirateWindows) {
       fmt::format("max_dx_over_d={:.3g} free_share={:.3f} windows={} "
                   "single_rate_wall_s={:.2f} sub_step_multirate_free_share={:.3f}",
                   e_fast, fast.free_share, fast.windows, held.wall_s, sub_mr.free_share));
-  EXPECT_LE(e_held, 3e-8) << "K held for the fluid step moved the particles by more than the "
-                             "closure's slip dependence allows";
+  EXPECT_LE(e_held, 1.5e-8) << "K held for the fluid step moved the particles by more than the "
+                               "closure's slip dependence allows";
   EXPECT_LE(e_u, 1e-8);
   EXPECT_LE(e_fast, 5e-10) << "multi-rate vs single-rate (both fluid_step), max |Δx|/d";
   EXPECT_EQ(fast.contacts, held.contacts);
