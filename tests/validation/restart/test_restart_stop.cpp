@@ -48,9 +48,9 @@ double check_stop(const Case& c, long n, long k, int threads, const std::string&
   const std::string od = output_diff(dir / "full", dir / "run");
   EXPECT_TRUE(od.empty()) << c.deck << " at " << threads << " thread(s):" << od;
   EXPECT_GE(compared_files(dir / "full"), 4u);
-  // the runs ran at the thread count asked (run.json records omp_get_max_threads())
-  const std::string json = read_file(dir / "run/run.json");
-  EXPECT_NE(json.find(fmt::format("\"threads\": {}}}", threads)), std::string::npos) << json;
+  // the runs ran at the thread count asked, and the continued one from the checkpoint's step
+  EXPECT_EQ(run_json_timing(dir / "run", "threads"), threads);
+  EXPECT_EQ(run_json_timing(dir / "run", "start_step"), k);
   return full.wall_s + stop.wall_s + cont.wall_s;
 }
 
