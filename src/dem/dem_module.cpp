@@ -612,6 +612,19 @@ void ParticleModule::series(scene::NamedValues& out) const {
   out.emplace_back("particles_wall_contacts", static_cast<double>(s.wall_contacts));
   out.emplace_back("particles_kinetic_energy", s.kinetic_energy);
   out.emplace_back("particles_max_speed", s.max_speed);
+  {  // mean velocity of the particles not frozen (a frozen one sits on a wall at v = 0)
+    const ParticleStore& p = solver_->particles();
+    double v[3] = {0, 0, 0};
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.flags[i] & kFrozen) continue;
+      v[0] += p.vx[i], v[1] += p.vy[i], v[2] += p.vz[i], ++n;
+    }
+    for (int a = 0; a < 3; ++a) v[a] = n ? v[a] / double(n) : 0.0;
+    out.emplace_back("particles_mean_vx", v[0]);
+    out.emplace_back("particles_mean_vy", v[1]);
+    out.emplace_back("particles_mean_vz", v[2]);
+  }
   if (injector_) {
     out.emplace_back("particles_injected", static_cast<double>(injector_->injected()));
     out.emplace_back("particles_inject_delays", static_cast<double>(injector_->delays()));

@@ -623,7 +623,9 @@ void FluidModule<L>::results(scene::NamedValues& out) const {
   solver_->macroscopic(rho, u);
   out.emplace_back("mass_drift", std::abs(solver_->mass() - mass0_) / mass0_);
   out.emplace_back("steps", double(steps_));
-  if (c_.ref == Reference::kNone) return;
+  // The analytic answer is that of the fluid alone: a two-way run's particles change the flow,
+  // so its errors against it would be no error of the solver (reported only where it applies).
+  if (c_.ref == Reference::kNone || exchange_) return;
   const auto [i1, i2] = planes();
   const int lo = c_.open ? i1 : 0, hi = c_.open ? i2 : c_.n[0] - 1;
   double num = 0, den = 0, emax = 0, umax = 0, flux = 0, flux_ref = 0;
