@@ -37,6 +37,14 @@ bool pid_alive(long pid) {
 
 }  // namespace
 
+bool holds_lbdem_run(const fs::path& dir) {
+  std::ifstream in(dir / "run.json");
+  std::string head(256, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head.find("\"lbdem_version\"") != std::string::npos;
+}
+
 bool is_run_output(const std::string& name) {
   return is_frame(name) || name == "run.json" || name == "deck.resolved.toml" ||
          std::find(table_names().begin(), table_names().end(), name) != table_names().end();
@@ -78,6 +86,7 @@ std::vector<std::string> remove_other_outputs(const fs::path& dir,
                                               const std::vector<std::string>& keep) {
   std::vector<std::string> removed;
   std::error_code ec;
+
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     if (!is_frame(name) &&

@@ -20,9 +20,13 @@ bool is_run_output(const std::string& name);
 /// process left in `dir`; the live processes' are kept. Returns the names removed.
 std::vector<std::string> remove_stale_temporaries(const std::filesystem::path& dir);
 
+/// Does `dir` hold the run.json of an lbdem run (an earlier run, before this one writes its own)?
+bool holds_lbdem_run(const std::filesystem::path& dir);
+
 /// Remove the run outputs in `dir` (frames, tables, run.pvd, series.csv) that this run will not
-/// list: frames not in `keep` and tables not in `keep`. Checkpoints, run.json and files lbdem
-/// does not write are left. Returns the names removed.
+/// list: frames not in `keep` and tables not in `keep`. Only for a folder that holds_lbdem_run()
+/// (never a user's own files of those names). Checkpoints, run.json and files lbdem does not
+/// write are left. Returns the names removed.
 std::vector<std::string> remove_other_outputs(const std::filesystem::path& dir,
                                               const std::vector<std::string>& keep);
 

@@ -371,6 +371,7 @@ int run(const Deck& deck, const RunOptions& opt) {
   for (const std::string& f : detail::remove_stale_temporaries(dir))
     fmt::print(stderr, "lbdem: removed '{}' in {}: a temporary file of a process that was killed\n",
                f, dir.string());
+  const bool earlier_run = detail::holds_lbdem_run(dir);  // before ours replaces its run.json
   io::write_atomically(dir / "deck.resolved.toml", deck.to_toml());
   write_run_json(dir, deck, report, scene, st);
 
@@ -462,7 +463,8 @@ int run(const Deck& deck, const RunOptions& opt) {
       if (scene.analysis)
         keep.insert(keep.end(), {"aggregates.csv", "crossings.csv", "profiles.csv", "pressure.csv",
                                  "fluid_profile.csv"});
-      const std::vector<std::string> removed = detail::remove_other_outputs(dir, keep);
+      const std::vector<std::string> removed =
+          earlier_run ? detail::remove_other_outputs(dir, keep) : std::vector<std::string>{};
       if (!removed.empty())
         fmt::print(restart ? stdout : stderr,
                    "lbdem: note: removed {} file{} of {} from {} (e.g. {})\n", removed.size(),

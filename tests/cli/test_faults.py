@@ -227,6 +227,17 @@ def folder_shows_one_run(out):
     check(not missing, f"run.pvd lists frames that are not there: {missing}")
 
 
+@case
+def users_files_of_the_same_names_are_kept(out):
+    # a folder no lbdem run wrote: nothing is removed, whatever the names
+    out.mkdir(exist_ok=True)
+    mine = [out / "profiles.csv", out / "fluid_000007.vti", out / "aggregates.csv"]
+    for f in mine:
+        f.write_text("the user's")
+    lbdem("run", ROOT / "inputs/poiseuille_2d.toml", "--out", out, "--quiet", expect=0)
+    check(all(f.exists() for f in mine), [f.name for f in mine if not f.exists()])
+
+
 # 11. check refuses what the watchdog would stop at its first check.
 @case
 def check_refuses_what_the_watchdog_stops(out):
