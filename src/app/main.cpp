@@ -10,12 +10,17 @@
 //   5  interrupted: SIGINT/SIGTERM; the current step completed, series.csv, a last frame and a
 //      checkpoint were written (run.json status "interrupted"): continue with --restart
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <optional>
+#include <string_view>
 
 #include "lbdem/core/error.hpp"
+#include "lbdem/core/stop.hpp"
 #include "lbdem/scene/registry.hpp"
 #include "lbdem/scene/simulation.hpp"
 
@@ -60,6 +65,9 @@ int do_check(const std::string& deck_path, const std::vector<std::string>& sets,
 }  // namespace
 
 int main(int argc, char** argv) {
+  // `lbdem run`: from here on a signal sets the stop flag (run() reads it) instead of killing
+  std::optional<scene::SignalScope> signals;
+  if (argc > 1 && std::string_view(argv[1]) == "run") signals.emplace();
   CLI::App app{"lbdem: lattice Boltzmann + DEM for particle-laden microflows"};
   app.set_version_flag("--version", std::string("lbdem ") + LBDEM_VERSION);
   app.require_subcommand(1);
@@ -115,6 +123,16 @@ int main(int argc, char** argv) {
     if (*check) return do_check(deck_path, sets, check_restart);
     if (*run) {
       ropt.progress = !quiet;
+      // More threads than this share cores for nothing, and each costs a stack (thread
+      // creation fails under a memory limit, and libgomp then exits without a word).
+      const int max_threads = std::max(64, 4 * omp_get_num_procs());
+      if (ropt.threads > max_threads) {
+        fmt::print(stderr,
+                   "lbdem: --threads: {} is more than {} (4 × the {} processors, at least 64): "
+                   "give at most {}\n",
+                   ropt.threads, max_threads, omp_get_num_procs(), max_threads);
+        return kExitDeck;
+      }
       if (run->count("--out") > 0 && ropt.out_dir.empty()) {
         fmt::print(stderr,
                    "lbdem: --out: the output folder is empty: give a folder, or leave --out out "
@@ -134,6 +152,9 @@ int main(int argc, char** argv) {
       fmt::print("{}", scene::full_schema().markdown());
       return kExitOk;
     }
+  } catch (const StopRequested& e) {  // a signal before the run's own set-up began
+    fmt::print(stderr, "lbdem: {}; nothing was written\n", e.what());
+    return kExitInterrupted;
   } catch (const DeckError& e) {
     fmt::print(stderr, "lbdem: deck error: {}\n", e.what());
     return kExitDeck;

@@ -492,6 +492,10 @@ std::pair<bool, bool> Deck::either(std::string_view a, std::string_view b) const
     const bool sa = where(a) == "--set", sb = where(b) == "--set";
     if (sa == sb) fail(b, fmt::format("give either {} or {}, not both", a, b));
     (sa ? gb : ga) = false;
+    // the deck's value is replaced by the --set of the other: the resolved deck leaves it out
+    const std::string gone(sa ? b : a);
+    if (std::find(superseded_.begin(), superseded_.end(), gone) == superseded_.end())
+      superseded_.push_back(gone);
   }
   return {ga, gb};
 }
@@ -548,8 +552,29 @@ std::string Deck::to_toml() const {
     for (const auto& [k, v] : values_) {
       const auto dot = k.rfind('.');
       if (k.substr(0, dot) != t.name) continue;
-      std::string val = format_value(v);
-      if (std::holds_alternative<double>(v)) val = json_number(std::get<double>(v));
+      // TOML values that read back exactly: shortest round-trip numbers, escaped strings
+      // (JSON's escapes are TOML's basic-string escapes)
+      std::string val;
+      if (std::holds_alternative<double>(v)) {
+        val = json_number(std::get<double>(v));
+      } else if (const auto* str = std::get_if<std::string>(&v)) {
+        val = json_quote(*str);
+      } else if (const auto* l = std::get_if<std::vector<double>>(&v)) {
+        val = "[";
+        for (std::size_t i = 0; i < l->size(); ++i) val += (i ? ", " : "") + json_number((*l)[i]);
+        val += "]";
+      } else if (const auto* l = std::get_if<std::vector<std::string>>(&v)) {
+        val = "[";
+        for (std::size_t i = 0; i < l->size(); ++i) val += (i ? ", " : "") + json_quote((*l)[i]);
+        val += "]";
+      } else {
+        val = format_value(v);
+      }
+      const bool gone = std::find(superseded_.begin(), superseded_.end(), k) != superseded_.end();
+      if (gone) {
+        body += "# " + k.substr(dot + 1) + " = " + val + "  (replaced by a --set of the other)\n";
+        continue;
+      }
       body += (given(k) ? "" : "# ") + k.substr(dot + 1) + " = " + val +
               (given(k) ? "\n" : "  (default)\n");
     }
@@ -562,6 +587,7 @@ std::string Deck::to_json() const {
   std::string out = "{";
   bool first = true;
   for (const auto& [k, v] : values_) {
+    if (std::find(superseded_.begin(), superseded_.end(), k) != superseded_.end()) continue;
     out += (first ? "" : ", ") + json_quote(k) + ": ";
     first = false;
     struct V {

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -193,7 +194,6 @@ long checkpoint_step(const io::State& s) {
 }
 
 StopSignals::StopSignals() {
-  set_stop_signal(0);
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -204,6 +204,9 @@ StopSignals::StopSignals() {
   sa.sa_flags = SA_RESTART;
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
+  // Nested in an outer one (lbdem run installs it before it reads the deck): a signal that
+  // arrived since is kept; else a fresh flag.
+  if (old_int_.sa_handler != on_stop_signal) set_stop_signal(0);
 }
 
 StopSignals::~StopSignals() {
@@ -228,6 +231,13 @@ int StopSignals::received() {
 }
 
 }  // namespace detail
+
+struct SignalScope::Impl {
+  detail::StopSignals signals;
+};
+
+SignalScope::SignalScope() : impl_(std::make_unique<Impl>()) {}
+SignalScope::~SignalScope() = default;
 
 std::string restart_mismatch(const Deck& deck, const std::filesystem::path& checkpoint) {
   try {

@@ -56,6 +56,9 @@ std::string checkpoint_name_problem(const std::string& name) {
     return "is a path: give a plain file name (the checkpoint is written into the output "
            "folder, --out)";
   if (name == "." || name == "..") return "is not a file name";
+  for (const char c : name)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      return "holds a control character: give a plain file name";
   if (name.size() < 4 || name.compare(name.size() - 3, 3, ".h5") != 0 || name[0] == '.')
     return "must be a file name ending in \".h5\" (and not starting with \".\")";
   if (is_run_output(name)) return "is a file the run writes itself: choose another name";

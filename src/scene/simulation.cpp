@@ -110,7 +110,7 @@ Scene build_scene(const Deck& deck) {
   }
   const std::string& ck = deck.string("output.checkpoint_file");
   if (const std::string why = detail::checkpoint_name_problem(ck); !why.empty())
-    deck.fail("output.checkpoint_file", fmt::format("\"{}\" {}", ck, why));
+    deck.fail("output.checkpoint_file", fmt::format("{} {}", json_quote(ck), why));
   return s;
 }
 
@@ -132,6 +132,16 @@ void add_loop_report(const Scene& s, Report& r) {
     if (m->memory_bytes() > largest) largest = m->memory_bytes(), big = m;
   }
   r.add("memory estimate", mem / double(1 << 20), "MiB");
+  // A derived number that is not finite (a modulus of 1e-300 Pa gives an infinite collision
+  // time) is a deck no module can run: refused here, for every module at once.
+  for (const Derived& d : r.derived)
+    if (!std::isfinite(d.value)) {
+      r.refuse(d.name,
+               fmt::format("the deck gives {} = {} {}{}: not a finite number; the keys "
+                           "it is derived from are out of any usable range",
+                           d.name, d.value, d.unit, d.note.empty() ? "" : " (" + d.note + ")"));
+      break;
+    }
   std::string limit_name;
   const double limit = detail::memory_limit(&limit_name);
   if (limit > 0) {

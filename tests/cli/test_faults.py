@@ -306,10 +306,52 @@ def command_line_mistakes(out):
           p.stderr)
     p = lbdem("check", "/dev/zero", expect=2, timeout=30)
     check("NUL" in p.stderr, p.stderr)
-    p = lbdem("run", A1, "--out", out / "t", "--quiet", "--threads", "1000", *SHORT, expect=0)
+    p = lbdem("run", A1, "--out", out / "t", "--quiet", "--threads", "1000", *SHORT, expect=2)
+    check("--threads" in p.stderr and "at most" in p.stderr, p.stderr)
+    more = len(os.sched_getaffinity(0)) + 1  # oversubscribed: runs, with a warning
+    p = lbdem("run", A1, "--out", out / "t", "--quiet", "--threads", more, *SHORT, expect=0)
     check("--threads" in p.stderr and "processors" in p.stderr, p.stderr)
     p = lbdem("check", A1, "--set", "simulation.end_time=0.1", "--set", "analysis.start=1")
     check("analysis.start" in p.stdout + p.stderr, p.stdout[-500:] + p.stderr)
+
+
+# Found by tools/fuzz_decks.py after the list above was fixed.
+@case
+def resolved_deck_reads_back(out):
+    # a --set of one key of an either/or pair replaces the deck's other; strings are escaped
+    lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT,
+          "--set", r'output.checkpoint_file="a\\b \"q\".h5"', expect=0)
+    p = lbdem("check", out / "r/deck.resolved.toml", expect=0)
+    import tomllib
+    d = tomllib.loads((out / "r/deck.resolved.toml").read_text())
+    check(d["simulation"]["steps"] == 20 and "end_time" not in d["simulation"], d["simulation"])
+    check(d["output"]["checkpoint_file"] == r'a\b "q".h5', d["output"])
+    j = json.loads((out / "r/run.json").read_text())
+    check("simulation.end_time" not in j["resolved"], "run.json lists the replaced end_time")
+    p = lbdem("check", A1, "--set", r'output.checkpoint_file="cp\u0000.h5"', expect=2)
+    check("control character" in p.stderr, p.stderr)
+
+
+@case
+def non_finite_derived_numbers_refused(out):
+    p = lbdem("check", ROOT / "inputs/dem_hertz_collision.toml",
+              "--set", "particles.effective_modulus=1e-300", expect=3)
+    check("not a finite number" in p.stderr, p.stderr)
+
+
+@case
+def signal_right_after_start_is_exit_5(out):
+    # SIGTERM while lbdem reads the deck or builds the scene (before any set-up loop)
+    for delay in (0.15, 0.3):
+        p = subprocess.Popen([str(LBDEM), "run", ROOT / "inputs/dem_equilibrium.toml", "--out",
+                              out / str(delay), "--quiet"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+        check(p.returncode in (0, 5), f"after {delay} s: exit {p.returncode}\n{err}")
+        if (out / str(delay) / "run.json").exists():
+            check(status(out / str(delay)) in ("interrupted", "completed"), status(out / str(delay)))
 
 
 @case

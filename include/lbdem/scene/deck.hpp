@@ -171,6 +171,9 @@ class Deck {
   std::map<std::string, Value, std::less<>> values_;
   std::map<std::string, std::string, std::less<>> where_;
   std::vector<std::string> present_tables_;
+  /// Deck keys replaced by a --set of the other key of their either() pair (left out of the
+  /// resolved deck, which must read back as the same run).
+  mutable std::vector<std::string> superseded_;
 };
 
 /// Quote a string for JSON output (shared by run.json, bench --json, Deck::to_json).

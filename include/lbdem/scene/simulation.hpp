@@ -37,7 +37,7 @@ struct Scene {
   long n_sub = 1;  ///< particle sub-steps per loop step
   long steps = 0;  ///< loop steps to run
   double frame_every = 0, series_every = 0;  ///< s; 0 = never
-  long checkpoint_every = 0;                  ///< loop steps between checkpoints; 0 = never
+  long checkpoint_every = 0;                 ///< loop steps between checkpoints; 0 = never
 
   std::vector<Module*> all() const {
     std::vector<Module*> m;
@@ -54,6 +54,21 @@ Scene build_scene(const Deck& deck);
 
 /// `lbdem check`: derived numbers and warnings, nothing allocated. Throws DeckError.
 Report check(const Deck& deck);
+/// SIGINT/SIGTERM only set the stop flag (core/stop.hpp) while this lives: `lbdem run` makes one
+/// before it reads the deck, so that a signal during start-up ends the run cleanly too (run()
+/// keeps the flag a signal set before it started).
+class SignalScope {
+ public:
+  SignalScope();
+  ~SignalScope();
+  SignalScope(const SignalScope&) = delete;
+  SignalScope& operator=(const SignalScope&) = delete;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// `lbdem run`: returns a process exit code (kExitOk, kExitRefused, kExitWatchdog,
 /// kExitInterrupted, ...). SIGINT/SIGTERM during the run: the current step completes, series.csv,
 /// a last frame and a checkpoint are written, run.json says "interrupted".
