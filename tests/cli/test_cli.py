@@ -6,54 +6,21 @@ keeping earlier output, and identical results for 1 and 2 threads.
     test_cli.py LBDEM REPO_ROOT WORKDIR [--only NAME]
 """
 import json
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-LBDEM, ROOT, WORK = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
-ONLY = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
-failures = []
-passed = 0
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import LBDEM, ROOT, WORK, case, check, finish, lbdem  # noqa: E402
 
 POISEUILLE = ROOT / "inputs/poiseuille_2d.toml"
-
-
-def lbdem(*args, expect=None):
-    p = subprocess.run([str(LBDEM), *map(str, args)], capture_output=True, text=True, timeout=600)
-    if expect is not None and p.returncode != expect:
-        raise AssertionError(f"lbdem {' '.join(map(str, args))}: exit {p.returncode}, expected "
-                             f"{expect}\nstdout:\n{p.stdout[-2000:]}\nstderr:\n{p.stderr[-2000:]}")
-    return p
 
 
 def write(name, text):
     path = WORK / name
     path.write_text(text)
     return path
-
-
-def check(cond, msg):
-    if not cond:
-        raise AssertionError(msg)
-
-
-def case(fn):
-    global passed
-    if ONLY and fn.__name__ != ONLY:
-        return fn
-    out = WORK / fn.__name__
-    shutil.rmtree(out, ignore_errors=True)
-    out.mkdir(parents=True)
-    try:
-        fn(out)
-        passed += 1
-        print(f"[ ok ] {fn.__name__}")
-    except Exception as e:  # noqa: BLE001 - report every failure
-        failures.append(fn.__name__)
-        print(f"[FAIL] {fn.__name__}: {e}")
-    return fn
 
 
 @case
@@ -219,5 +186,4 @@ def docs_deck_md_is_up_to_date(out):
     check(p.returncode == 0, p.stdout[-3000:] + p.stderr[-500:])
 
 
-print(f"{passed} passed, {len(failures)} failed")
-sys.exit(1 if failures else 0)
+finish()

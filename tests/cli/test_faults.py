@@ -9,58 +9,23 @@ and the smaller ones. Each case runs the real binary.
 import json
 import os
 import resource
-import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-LBDEM, ROOT, WORK = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
-ONLY = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
-failures = []
-passed = 0
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import LBDEM, ROOT, case, check, finish, lbdem  # noqa: E402
 
 A1 = ROOT / "inputs/paper/quick/2d_A1.toml"  # 2D channel, injection, analysis: 20 steps < 1 s
 STEADY = ROOT / "inputs/channel_oneway_2d.toml"  # one-way: develops the flow in set-up
 SHORT = ["--set", "simulation.steps=20"]
 
 
-def lbdem(*args, expect=None, timeout=120, preexec=None, **kw):
-    t = time.monotonic()
-    p = subprocess.run([str(LBDEM), *map(str, args)], capture_output=True, text=True,
-                       timeout=timeout, preexec_fn=preexec, **kw)
-    p.wall = time.monotonic() - t
-    if expect is not None and p.returncode != expect:
-        raise AssertionError(f"lbdem {' '.join(map(str, args))}: exit {p.returncode}, expected "
-                             f"{expect}\nstdout:\n{p.stdout[-1500:]}\nstderr:\n{p.stderr[-1500:]}")
-    return p
-
-
-def check(cond, msg):
-    if not cond:
-        raise AssertionError(msg)
-
-
 def status(out):
     return json.loads((out / "run.json").read_text())["status"]
-
-
-def case(fn):
-    global passed
-    if ONLY and fn.__name__ != ONLY:
-        return fn
-    out = WORK / fn.__name__
-    shutil.rmtree(out, ignore_errors=True)
-    out.mkdir(parents=True)
-    try:
-        fn(out)
-        passed += 1
-        print(f"[ ok ] {fn.__name__}", flush=True)
-    except Exception as e:  # noqa: BLE001 - report every failure
-        failures.append(fn.__name__)
-        print(f"[FAIL] {fn.__name__}: {e}", flush=True)
-    return fn
 
 
 # 1. A checkpoint write that fails (no space) is a clean exit 1 naming the file, not a
@@ -367,5 +332,4 @@ def killed_runs_temporaries_are_cleaned(out):
     check(mine.exists(), "a file of the user's was removed")
 
 
-print(f"{passed} passed, {len(failures)} failed")
-sys.exit(1 if failures else 0)
+finish()
