@@ -44,5 +44,21 @@ if(LBDEM_PYTHON AND LBDEM_WITH_FLUID AND LBDEM_WITH_DEM)
            COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_paper_decks.py
                    $<TARGET_FILE:lbdem> ${PROJECT_SOURCE_DIR})
   set_tests_properties(test_paper_decks PROPERTIES LABELS unit TIMEOUT 300)
+  # tools/fuzz_decks.py, a fixed seed: mutated decks, --set values and command lines through
+  # check and a few steps of run; fails on a crash, a hang, NaN/Inf in the output, a file
+  # overwritten or written outside --out, or a lie (README, "Fuzzing"). Label fuzz, not unit:
+  # the sanitizer step (ctest -L unit under ASan) cannot run it under its 4 GiB RLIMIT_AS.
+  add_test(NAME test_fuzz_decks
+           COMMAND ${LBDEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/fuzz_decks.py
+                   --lbdem $<TARGET_FILE:lbdem> --seed 1 --count 240 --jobs 2 --timeout 20
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+  set_tests_properties(test_fuzz_decks PROPERTIES LABELS fuzz TIMEOUT 600)
+endif()
+if(LBDEM_PYTHON)
+  # the fuzz harness's classifier against a fake lbdem: it detects a crash, a hang, a NaN, ...
+  add_test(NAME test_fuzz_classifier
+           COMMAND ${LBDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_fuzz_classifier.py
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fuzz_classifier)
+  set_tests_properties(test_fuzz_classifier PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 add_subdirectory(paraview)
