@@ -80,8 +80,7 @@ COST_KEYS = {
     "particles.init.region_hi", "geometry.length", "geometry.height", "geometry.width",
     "geometry.radius", "fluid.viscosity", "fluid.tau", "fluid.density", "particles.density",
     "particles.youngs_modulus", "particles.effective_modulus", "particles.time_step.impact_speed",
-    "analysis.size_classes", "analysis.profile_bins", "coupling.filter_passes",
-    "coupling.filter_width", "simulation.steps", "simulation.end_time", "fluid.initial",
+    "analysis.size_classes", "analysis.profile_bins", "simulation.steps", "simulation.end_time", "fluid.initial",
     "coupling.fluid_field", "particles.time_step.multirate", "particles.neighbor.skin",
     "particles.inject.slab", "particles.surface_energy", "particles.restitution",
     "particles.poisson_ratio", "particles.walls.surface_energy", "particles.contact.normal",
@@ -190,35 +189,56 @@ def fmt_num(x, integer):
 
 
 def edge_values(spec, integer):
-    """Values at and just beyond the range edges."""
+    """Values at, just inside and just beyond the range edges."""
     out = []
     for edge, below in ((spec["lo"], True), (spec["hi"], False)):
         if edge is None:
             continue
         out.append(fmt_num(edge, integer))
         if integer:
-            out.append(fmt_num(edge - 1 if below else edge + 1, True))
+            out += [fmt_num(edge - 1 if below else edge + 1, True),
+                    fmt_num(edge + 1 if below else edge - 1, True)]
         else:
-            out.append(fmt_num(math.nextafter(edge, -math.inf if below else math.inf), False))
-            out.append(fmt_num(edge - 1e-9 * max(1, abs(edge)) if below
-                               else edge + 1e-9 * max(1, abs(edge)), False))
+            outward, inward = (-math.inf, math.inf) if below else (math.inf, -math.inf)
+            out += [fmt_num(math.nextafter(edge, outward), False),
+                    fmt_num(math.nextafter(edge, inward), False),
+                    fmt_num(edge - 1e-9 * max(1, abs(edge)) if below
+                            else edge + 1e-9 * max(1, abs(edge)), False)]
     return out
+
+
+def inside_values(spec, default):
+    """Accepted but extreme: tiny and huge values of an open range, the ends of a closed one."""
+    lo, hi = spec["lo"], spec["hi"]
+    if lo is not None and hi is None:
+        base = [5e-324, 1e-320, 1e-300, 1e-30, 1e-12, 1e12, 1e30, 1e300, 1.7976931348623157e308]
+        vals = [lo + v for v in base] + [lo]
+    elif lo is not None and hi is not None:
+        vals = [lo, hi, (lo + hi) / 2, lo + (hi - lo) * 1e-12, hi - (hi - lo) * 1e-12]
+    else:
+        vals = [-1e308, -1e-320, 1e-320, 1e308, 0.0, -0.0]
+    if default is not None:
+        vals += [default * f for f in (1e-12, 1e-6, 1e6, 1e12)]
+    return [v for v in vals if math.isfinite(v) and (lo is None or v >= lo)
+            and (hi is None or v <= hi)]
 
 
 def value_for(spec, key, rng):
     typ = spec["type"]
     r = rng.random()
     if typ == "number":
-        if r < 0.35:
+        try:
+            d = float(spec["default"])
+        except ValueError:
+            d = None
+        if r < 0.25:
             return rng.choice(SPECIAL_FLOATS)
-        if r < 0.7 and edge_values(spec, False):
+        if r < 0.5 and edge_values(spec, False):
             return rng.choice(edge_values(spec, False))
-        if r < 0.85:
-            try:
-                d = float(spec["default"])
-            except ValueError:
-                d = 1.0
-            return fmt_num(d * rng.choice([1e6, 1e-6, -1, 10, 0.1, 1e20, 1e-20, 0.5, 2]), False)
+        if r < 0.85 and inside_values(spec, d):
+            return fmt_num(rng.choice(inside_values(spec, d)), False)
+        if r < 0.9:
+            return fmt_num((d or 1.0) * rng.choice([-1, 10, 0.1, 1e20, 1e-20]), False)
         return rng.choice(WRONG_TYPES + SPECIAL_INTS[:4])
     if typ == "integer":
         if r < 0.4:
@@ -413,10 +433,20 @@ def plain_mutant(deck, sets=(), index=0, run=True, **extra):
 # ----------------------------------------------------------------------------------------------
 # Running one mutant in its sandbox.
 
+ASAN = {"on": False}  # set by main when the binary is built with AddressSanitizer
+
+
+def is_asan(binary):
+    try:
+        return b"__asan_init" in Path(binary).read_bytes()
+    except OSError:
+        return False
+
+
 def limits(mem_bytes, fsize):
     def pre():
         os.setsid()
-        if mem_bytes:
+        if mem_bytes and not ASAN["on"]:  # ASan reserves terabytes of shadow: its own limits
             resource.setrlimit(resource.RLIMIT_AS, (mem_bytes, mem_bytes))
         resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
         if fsize is not None:
@@ -492,10 +522,19 @@ def restart_path(m, sandbox, deck, work):
     return r
 
 
+def call_env(mem):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    if ASAN["on"] and mem:
+        mb = mem // 2**20
+        extra = f"hard_rss_limit_mb={mb}:max_allocation_size_mb={mb}:allocator_may_return_null=1"
+        env["ASAN_OPTIONS"] = ":".join(x for x in (env.get("ASAN_OPTIONS", ""), extra) if x)
+    return env
+
+
 def call(args, cwd, timeout, mem, fsize=None, sig=None):
     t0 = time.monotonic()
     p = subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         preexec_fn=limits(mem, fsize), env=dict(os.environ, OMP_NUM_THREADS="1"))
+                         preexec_fn=limits(mem, fsize), env=call_env(mem))
     timed_out = False
     try:
         if sig:
@@ -603,16 +642,17 @@ def classify_call(res, m, keys, phase, out_dir, sandbox, before, deck):
         return "lied", "location deck.toml:0 in: " + first_line(res["stderr"])
     # files that were there before the call changed or removed (wherever they are), new files
     # outside --out
-    after = snapshot(sandbox)
+    root = sandbox.parents[4]  # the mutant's folder; the call ran in its subfolder u/v/w/x/c
+    after = snapshot(root)
     touched = [p for p in before if after.get(p) != before[p]]
     if touched:
         return "overwrite", "changed or removed: " + ", ".join(
-            os.path.relpath(p, sandbox) for p in sorted(touched)[:4])
+            os.path.relpath(p, root) for p in sorted(touched)[:4])
     new = [p for p in after if p not in before and
            not (out_dir is not None and is_under(Path(p), out_dir))]
     if new:
         return "overwrite", "written outside --out: " + ", ".join(
-            os.path.relpath(p, sandbox) for p in sorted(new)[:4])
+            os.path.relpath(p, root) for p in sorted(new)[:4])
     if phase == "run":
         bad = damaged_run_files(out_dir)
         if any("HDF5" in b for b in bad):
@@ -738,8 +778,11 @@ def fix_abs(s, sandbox):
 
 
 def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
-    sandbox = work / f"m{m['index']:05d}"
-    shutil.rmtree(sandbox, ignore_errors=True)
+    root = work / f"m{m['index']:05d}"
+    shutil.rmtree(root, ignore_errors=True)
+    # the calls' working folder, deep enough that --out .. with a checkpoint_file ../../../x
+    # (four levels up at most) stays inside root
+    sandbox = root / "u/v/w/x/c"
     deck = prepare_sandbox(m, sandbox, lbdem)
     shutil.copy(m["deck"], sandbox / "deck_copy.toml")
     sets = [fix_abs(s, sandbox) for s in m["sets"]]
@@ -762,7 +805,7 @@ def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
     worst = None
     check_rc = None
     for phase, cmd, out_dir in phases:
-        before = snapshot(sandbox)
+        before = snapshot(root)
         res = call(cmd, sandbox, timeout, mem, m["fsize"] if phase == "run" else None,
                    m["signal"] if phase == "run" else None)
         cls, note = classify_call(res, m, keys, phase, out_dir, sandbox, before, deck)
@@ -785,7 +828,7 @@ def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
             worst = cls
     result["class"] = worst
     if worst in OK_CLASSES and not keep:
-        shutil.rmtree(sandbox, ignore_errors=True)
+        shutil.rmtree(root, ignore_errors=True)
     return result
 
 
@@ -796,6 +839,14 @@ def reference_checkpoint(lbdem, work):
           "--threads", "1", "--set", "simulation.steps=3"], work, 60, None)
     if (out / "checkpoint.h5").exists():
         shutil.copy(out / "checkpoint.h5", work / "reference_checkpoint.h5")
+
+
+def signature(note):
+    """A note with the paths, numbers and quoted values blanked: one line per distinct defect."""
+    s = re.sub(r"[\w.~-]*(/[^\s:'\"]+)+", "PATH", note)
+    s = re.sub(r"'[^']*'", "'…'", s)
+    s = re.sub(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", "N", s)
+    return s
 
 
 def main():
@@ -815,6 +866,7 @@ def main():
     ap.add_argument("--list", action="store_true", help="print the mutants, run nothing")
     a = ap.parse_args()
     lbdem = str(Path(a.lbdem).resolve())
+    ASAN["on"] = is_asan(lbdem)
     keys = load_keys(lbdem)
     decks = shipped_decks()
     indices = [int(i) for i in a.only.split(",")] if a.only else list(range(a.count))
@@ -841,7 +893,8 @@ def main():
                 harness_errors.append(f"#{m['index']}: " + traceback.format_exc())
     wall = time.monotonic() - t0
     counts = {c: sum(r["class"] == c for r in results) for c in ALL_CLASSES}
-    print(f"lbdem fuzz: seed {a.seed}, {len(results)} mutants, {wall:.0f} s, work {work}")
+    print(f"lbdem fuzz: seed {a.seed}, {len(results)} mutants, {wall:.0f} s, work {work}"
+          + (" (AddressSanitizer build)" if ASAN["on"] else ""))
     print("| tried | " + " | ".join(ALL_CLASSES) + " |")
     print("|---" * (len(ALL_CLASSES) + 1) + "|")
     print(f"| {len(results)} | " + " | ".join(str(counts[c]) for c in ALL_CLASSES) + " |")
@@ -857,6 +910,16 @@ def main():
         print(f"    {ph['cmd']}")
         print(f"    replay: {sys.argv[0]} --seed {a.seed} --only {r['index']} --keep"
               f" --lbdem {shlex.quote(lbdem)}")
+    groups = {}
+    for r in results:
+        if r["class"] in fail_on:
+            ph = max(r["phases"], key=lambda p: RANK[p["class"]])
+            groups.setdefault((r["class"], signature(ph["note"])), []).append(r["index"])
+    if groups:
+        print("\ndistinct findings (class, note with numbers and paths blanked: mutants):")
+        for (cls, sig), idx in sorted(groups.items(), key=lambda g: (-len(g[1]), g[0])):
+            print(f"  {cls:9s} x{len(idx):<4d} {sig[:150]}  (#{', #'.join(map(str, idx[:6]))}"
+                  f"{', ...' if len(idx) > 6 else ''})")
     if a.json:
         Path(a.json).write_text(json.dumps({"seed": a.seed, "counts": counts, "wall_s": wall,
                                             "results": results}, indent=1))
