@@ -843,7 +843,7 @@ def reference_checkpoint(lbdem, work):
 
 def signature(note):
     """A note with the paths, numbers and quoted values blanked: one line per distinct defect."""
-    s = re.sub(r"[\w.~-]*(/[^\s:'\"]+)+", "PATH", note)
+    s = re.sub(r"[\w.~-]*(/[^\s:'\"]+)+", "PATH", note.replace("either/or", "either-or"))
     s = re.sub(r"'[^']*'", "'…'", s)
     s = re.sub(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", "N", s)
     return s
