@@ -249,6 +249,15 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   if (d.has("particles.inject")) read_inject(d);
   if (vcase_ != "none" && init_.mode != "list")
     d.fail("particles.validation.case", "validation cases need particles.init.mode = \"list\"");
+  if (vcase_ != "none") {  // the probes measure particles 0 (and 1): they must exist
+    const bool wall = vcase_ == "wall_collision" || vcase_ == "sliding";
+    const std::size_t need = vcase_ == "freeze" ? 0 : wall ? 1 : 2;
+    const std::size_t n = d.reals("particles.init.positions").size() / static_cast<std::size_t>(dim);
+    if (n < need)
+      d.fail("particles.init.positions",
+             fmt::format("validation case {} needs {} particle(s) in the list; it has {}", vcase_,
+                         need, n));
+  }
   try {
     // Construct the neighbour grid now so that impossible settings fail at `check`.
     NeighborList probe_grid;
