@@ -407,6 +407,10 @@ void FluidModule<L>::read(const scene::Deck& d) {
       d.fail("fluid.inlet", "an inlet needs open x ends: remove \"x\" from geometry.periodic");
     if (geom_.shape == Shape::kBox)
       d.fail("fluid.inlet", "inlets are for channel, duct and pipe shapes, not box");
+    if (c.n[0] < 4)  // the solver's open ends need four nodes along x
+      d.fail("geometry.length",
+             fmt::format("{} node(s) along x; an inlet and outlet need at least 4: lengthen it "
+                         "or raise geometry.cells_across", c.n[0]));
     c.u_in = d.real("fluid.inlet.velocity") * c.dt / c.dx;
     c.developed_inlet = d.string("fluid.inlet.profile") == "developed";
     const double p_lu = d.real("fluid.outlet.pressure") / (c.rho_f * c.dx * c.dx / (c.dt * c.dt));
