@@ -112,6 +112,11 @@ Geometry geometry_from_deck(const Deck& d) {
   g.dx = H / g.cells_across;
   for (int a = 0; a < g.dimension; ++a) {
     const Real n = g.extent(a) / g.dx;
+    if (!(n < 1e9))  // also inf: lround would overflow and the check below pass on nx = 1
+      d.fail(a == 0 ? "geometry.length" : "geometry.width",
+             fmt::format("extent {:g} m is {:g} cells of dx = {:g} m: more than a grid can hold; "
+                         "shorten it or lower geometry.cells_across",
+                         g.extent(a), n, g.dx));
     g.cells[a] = std::max(1, static_cast<int>(std::lround(n)));
     if (std::abs(n - g.cells[a]) > 1e-6 * n)
       d.fail(a == 0 ? "geometry.length" : "geometry.width",
