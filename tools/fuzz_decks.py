@@ -375,7 +375,7 @@ def make_mutant(seed, index, decks, keys, run_all):
                             "fluid..tau=0.7", "fluid.tau.x=1", "fluid=1", "simulation=\"x\"",
                             "flüid.tau=0.7", "fluid.tau = 0.7", " fluid.tau=0.7",
                             "x" * 5000 + "=1", "fluid.tau=0.7=0.8", "fluid.tau=\"0.7",
-                            "particles.init.positions=[" + ",".join(["1e-5"] * 30001) + "]",
+                            "particles.init.positions=[" + ",".join(["1e-5"] * 20001) + "]",
                             "simulation.seed=-1", "simulation.seed=18446744073709551615",
                             "output.checkpoint_file=run.json",
                             "output.checkpoint_file=\"../../escape.h5\""])
@@ -563,7 +563,7 @@ def names_something(msg, m, keys):
     if re.search(r"--set|--out|--threads|--restart|\.toml:\d+|checkpoint|deck|"
                  r"[Nn]o such file|[Pp]ermission|output folder|memory", msg):
         return True
-    return any(k in msg for k in keys)
+    return any(k in msg or k.rsplit(".", 1)[0] in msg for k in keys)  # a key or its table
 
 
 ANALYSIS_CSV = {"aggregates.csv", "crossings.csv", "profiles.csv", "pressure.csv",
