@@ -821,8 +821,7 @@ def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
                 cls, note = "lied", f"check refuses (exit {check_rc}), run runs"
         result["phases"].append({"phase": phase, "rc": res["rc"], "class": cls, "note": note,
                                  "wall": round(res["wall"], 2),
-                                 "cmd": "cd " + shlex.quote(str(sandbox)) + " && " +
-                                        shlex.join(str(c) for c in cmd),
+                                 "cmd": repro(sandbox, cmd, mem, m, phase),
                                  "stderr": res["stderr"][-1500:]})
         if worst is None or RANK[cls] > RANK[worst]:
             worst = cls
@@ -830,6 +829,22 @@ def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
     if worst in OK_CLASSES and not keep:
         shutil.rmtree(root, ignore_errors=True)
     return result
+
+
+def repro(sandbox, cmd, mem, m, phase):
+    """A shell command line that repeats the call: its folder, limits, full disk and signal."""
+    line = shlex.join(str(c) for c in cmd)
+    limits_ = []
+    if mem and not ASAN["on"]:
+        limits_.append(f"ulimit -v {mem // 1024}")
+    if phase == "run" and m["fsize"] is not None:
+        limits_.append(f"trap '' XFSZ; ulimit -f {m['fsize'] // 1024}")  # bash: 1024-byte units
+    if limits_:
+        line = f"({'; '.join(limits_)}; exec {line})"
+    if phase == "run" and m["signal"]:
+        sig, delay = m["signal"]
+        line += f" & sleep {delay}; kill -{signal.Signals(sig).name[3:]} $!; wait $!"
+    return "cd " + shlex.quote(str(sandbox)) + " && " + line
 
 
 def reference_checkpoint(lbdem, work):
