@@ -89,8 +89,9 @@ EITHER = [("simulation.end_time", "simulation.steps"), ("output.every", "output.
           ("output.checkpoint_every", "output.checkpoint_steps"),
           ("particles.youngs_modulus", "particles.effective_modulus"),
           ("coupling.filter_passes", "coupling.filter_width"),
-          ("porosity.permeability", "porosity.grain_diameter"),
-          ("particles.inject.rate", "particles.inject.solid_fraction")]
+          ("porosity.permeability", "porosity.grain_diameter")]
+# (particles.inject.rate and solid_fraction are not a pair: φ is required, the rate replaces
+# only the mean-flux rate φQ/V_p; φ still gives the ideal count of the analysis)
 EITHER_VALUES = {"simulation.end_time": "1e-6", "simulation.steps": "3", "output.every": "1e-6",
                  "output.frames": "2", "output.checkpoint_every": "1e-6",
                  "output.checkpoint_steps": "2", "particles.youngs_modulus": "1e7",
@@ -634,6 +635,11 @@ def classify_call(res, m, keys, phase, out_dir, sandbox, before, deck):
     if SANITIZER.search(res["stderr"]):
         line = next(l for l in res["stderr"].splitlines() if SANITIZER.search(l))
         return "crashed", "sanitizer: " + line.strip()[:200]
+    if rc < 0 and m.get("signal") and -rc == m["signal"][0] and \
+            not (out_dir and out_dir.exists() and any(out_dir.iterdir())):
+        # the signal came while the process was still starting (the dynamic loader, before
+        # main() installs lbdem's handler): the default action, nothing written, nothing lost
+        return "stopped", f"killed by {signal.Signals(-rc).name} while starting, nothing written"
     if rc < 0:
         return "crashed", f"killed by {signal.Signals(-rc).name}"
     if rc not in (0, 1, 2, 3, 4, 5):

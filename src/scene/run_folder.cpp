@@ -56,6 +56,8 @@ std::string checkpoint_name_problem(const std::string& name) {
     return "is a path: give a plain file name (the checkpoint is written into the output "
            "folder, --out)";
   if (name == "." || name == "..") return "is not a file name";
+  if (name.size() > 240)  // NAME_MAX is 255 on Linux file systems, and ".tmp" is appended
+    return "is longer than 240 bytes: the checkpoint could not be written at the end";
   for (const char c : name)
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
       return "holds a control character: give a plain file name";

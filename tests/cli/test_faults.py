@@ -158,7 +158,7 @@ def check_refuses_both_checkpoint_keys(out):
 @case
 def checkpoint_file_names_validated(out):
     for name in ("fluid_000000.vti", "run.json", "series.csv", "../escape.h5", "/tmp/abs.h5",
-                 "sub/dir/c.h5", "", ".", "aggregates.csv"):
+                 "sub/dir/c.h5", "", ".", "aggregates.csv", "x" * 250 + ".h5"):
         p = lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT,
                   "--set", f'output.checkpoint_file="{name}"', expect=2)
         check("output.checkpoint_file" in p.stderr, p.stderr)
