@@ -66,7 +66,12 @@ class FluidModule final : public scene::Module, public FluidPort {
   FluidModule(const scene::Deck& d, const scene::Geometry& g) : geom_(g) {
     read(d);
     units_ = UnitConverter(c_.dx, c_.dt, c_.rho_f);
-    build_section();
+    // A grid no machine can hold (> 16 TiB) is refused by the memory estimate: `check` must
+    // not allocate even its cross-section (a pipe of 10⁵ cells across: 10¹⁰ flags) first.
+    if (memory_bytes() <= std::ldexp(1.0, 44))
+      build_section();
+    else
+      fluid_nodes_ = Index(c_.n[0]) * c_.n[1] * c_.n[2];  // the box: an upper bound
   }
 
   std::string name() const override { return "fluid"; }
@@ -75,6 +80,7 @@ class FluidModule final : public scene::Module, public FluidPort {
   void initialize() override {
     // The box's fluid flags (the coupling's view): allocated here, not by the constructor, so
     // that `lbdem check` of a huge grid costs nothing.
+    if (section_.empty()) build_section();
     box_fluid_.resize(std::size_t(c_.n[0]) * c_.n[1] * c_.n[2]);
     for (std::size_t b = 0; b < box_fluid_.size(); ++b) box_fluid_[b] = section_[b / c_.n[0]];
     SolverSetup s;
@@ -414,7 +420,8 @@ void FluidModule<L>::read(const scene::Deck& d) {
     if (c.n[0] < 4)  // the solver's open ends need four nodes along x
       d.fail("geometry.length",
              fmt::format("{} node(s) along x; an inlet and outlet need at least 4: lengthen it "
-                         "or raise geometry.cells_across", c.n[0]));
+                         "or raise geometry.cells_across",
+                         c.n[0]));
     c.u_in = d.real("fluid.inlet.velocity") * c.dt / c.dx;
     c.developed_inlet = d.string("fluid.inlet.profile") == "developed";
     const double p_lu = d.real("fluid.outlet.pressure") / (c.rho_f * c.dx * c.dx / (c.dt * c.dt));
