@@ -22,6 +22,15 @@ from harness import LBDEM, ROOT, case, check, finish, lbdem  # noqa: E402
 A1 = ROOT / "inputs/paper/quick/2d_A1.toml"  # 2D channel, injection, analysis: 20 steps < 1 s
 STEADY = ROOT / "inputs/channel_oneway_2d.toml"  # one-way: develops the flow in set-up
 SHORT = ["--set", "simulation.steps=20"]
+SANITIZED = b"__asan_init" in LBDEM.read_bytes()  # an AddressSanitizer build (test_sanitizers.sh)
+SLOW = 5 if SANITIZED else 1  # its time limits: -O1 with checks is several times slower
+
+
+def wait_for(path, proc, limit=120):
+    """Wait until `path` exists (the run reached that point) or the process ended."""
+    t = time.monotonic()
+    while not path.exists() and proc.poll() is None and time.monotonic() - t < limit:
+        time.sleep(0.05)
 
 
 def status(out):
@@ -68,12 +77,14 @@ def memory_estimate_refused_above_the_limit(out):
         resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
 
     # ~2.6 GiB on a machine of any size: refused under ulimit -v 2 GiB, naming the limit
-    p = lbdem("check", ROOT / "inputs/settling_3d.toml", "--set", "geometry.cells_across=150",
-              preexec=two_gib)
-    check(p.returncode == 3 and "ulimit -v" in p.stderr, f"exit {p.returncode}\n{p.stderr}")
+    # (not with AddressSanitizer, whose shadow memory needs an unlimited address space)
+    if not SANITIZED:
+        p = lbdem("check", ROOT / "inputs/settling_3d.toml", "--set",
+                  "geometry.cells_across=150", preexec=two_gib)
+        check(p.returncode == 3 and "ulimit -v" in p.stderr, f"exit {p.returncode}\n{p.stderr}")
     p = lbdem("check", ROOT / "inputs/poiseuille_2d.toml", "--set",
               "geometry.cells_across=50000", expect=3)
-    check(p.wall < 10, f"check of a 5e9-node grid took {p.wall:.1f} s")
+    check(p.wall < SLOW * 10, f"check of a 5e9-node grid took {p.wall:.1f} s")
 
 
 # 4. coupling.filter_width beyond what 64 passes give is refused (it overflowed to -2^31).
@@ -99,7 +110,8 @@ def signal_during_set_up_is_exit_5(out):
     p = subprocess.Popen([str(LBDEM), "run", STEADY, "--out", out / "dev", "--quiet",
                           "--set", "coupling.steady_tolerance=1e-15"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.0)  # the development takes minutes at this tolerance
+    wait_for(out / "dev/run.json", p)  # written before the development, which takes minutes
+    time.sleep(0.5)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     check(p.returncode == 5, f"exit {p.returncode}, expected 5\n{err}")
@@ -117,7 +129,12 @@ def sigint_ignored_by_the_parent_still_stops(out):
         p = subprocess.Popen([str(LBDEM), "run", deck, "--out", out / where, "--quiet", *sets],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-        time.sleep(2.0)
+        if saved:  # in the loop: frame 0 is written just before it
+            wait_for(out / where / "particles_000000.vtp", p)
+            time.sleep(0.5)
+        else:  # in set-up: run.json is written before the development starts
+            wait_for(out / where / "run.json", p)
+            time.sleep(1.0)
         p.send_signal(signal.SIGINT)
         try:
             _, err = p.communicate(timeout=60)
@@ -134,7 +151,8 @@ def second_signal_ends_the_run_and_says_so(out):
     p = subprocess.Popen([str(LBDEM), "run", A1, "--out", out, "--quiet",
                           "--set", "simulation.end_time=10"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
-    time.sleep(2.0)
+    wait_for(out / "particles_000000.vtp", p)
+    time.sleep(0.5)
     p.send_signal(signal.SIGINT)
     time.sleep(0.02)
     p.send_signal(signal.SIGINT)
@@ -242,13 +260,13 @@ surface_energy = 8.29e-5
 mode = "list"
 positions = [{", ".join(f"{v:.9g}" for v in pos)}]
 """)
-    p = lbdem("check", deck, expect=0, timeout=120)
-    check(p.wall < 30, f"check took {p.wall:.1f} s")
+    p = lbdem("check", deck, expect=0, timeout=600)
+    check(p.wall < SLOW * 30, f"check took {p.wall:.1f} s")  # O(N²) took 99 s on main
     # and an overlap is still found, naming the pair
     pos[3:6] = [pos[0] + 5e-6, pos[1], pos[2]]
     text = deck.read_text().split("positions = ")[0]
     deck.write_text(text + f"positions = [{', '.join(f'{v:.9g}' for v in pos)}]\n")
-    p = lbdem("check", deck, expect=2, timeout=120)
+    p = lbdem("check", deck, expect=2, timeout=600)
     check("particles 0 and 1 overlap" in p.stderr, p.stderr[-500:])
 
 
