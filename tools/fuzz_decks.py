@@ -351,7 +351,7 @@ def make_mutant(seed, index, decks, keys, run_all):
          "run": run_all or did in RUN_DECKS, "ops": [], "keys": [], "threads": "1"}
     tables = deck_tables(text)
     present = [k for k in keys if k.rsplit(".", 1)[0] in tables]
-    nops = rng.choice([1, 1, 1, 2, 2, 3])
+    nops = rng.choice([1, 1, 1, 1, 1, 1, 1, 2, 2, 3])  # one change at a time reaches further
     for _ in range(nops):
         r = rng.random()
         while not runs and 0.71 <= r < 0.82 or not runs and r >= 0.93:
