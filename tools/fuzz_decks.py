@@ -790,12 +790,15 @@ def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
     setargs = [a for s in sets for a in ("--set", s)]
     rsargs = ["--restart", restart] if restart else []
     phases = []
-    cmd = [lbdem, "check", str(deck), *setargs, *rsargs]
-    phases.append(("check", cmd, None))
     steps_given = any(s.startswith("simulation.steps=") for s in sets)
     end_given = any(s.startswith("simulation.end_time=") for s in sets)
-    if m["run"] and not (steps_given and not m.get("either")) and not \
-            (end_given and not m.get("either")):
+    runs = m["run"] and not (steps_given and not m.get("either")) and not \
+        (end_given and not m.get("either"))
+    # check sees the deck that run will run: the same few steps
+    short = ["--set", f"simulation.steps={RUN_STEPS}"] if runs else []
+    cmd = [lbdem, "check", str(deck), *setargs, *short, *rsargs]
+    phases.append(("check", cmd, None))
+    if runs:
         out = substitute(m, sandbox, m["out"])
         cmd = [lbdem, "run", str(deck), "--out", out, "--quiet", "--threads", m["threads"],
                *setargs, "--set", f"simulation.steps={RUN_STEPS}", *rsargs]
