@@ -352,7 +352,7 @@ def make_mutant(seed, index, decks, keys, run_all):
          "run": run_all or did in RUN_DECKS, "ops": [], "keys": [], "threads": "1"}
     tables = deck_tables(text)
     present = [k for k in keys if k.rsplit(".", 1)[0] in tables]
-    nops = rng.choice([1, 1, 1, 2, 2, 3])
+    nops = rng.choice([1, 1, 1, 1, 1, 1, 1, 2, 2, 3])  # one change at a time reaches further
     for _ in range(nops):
         r = rng.random()
         while not runs and 0.71 <= r < 0.82 or not runs and r >= 0.93:
@@ -796,12 +796,15 @@ def run_mutant(m, lbdem, work, timeout, mem, keys, keep):
     setargs = [a for s in sets for a in ("--set", s)]
     rsargs = ["--restart", restart] if restart else []
     phases = []
-    cmd = [lbdem, "check", str(deck), *setargs, *rsargs]
-    phases.append(("check", cmd, None))
     steps_given = any(s.startswith("simulation.steps=") for s in sets)
     end_given = any(s.startswith("simulation.end_time=") for s in sets)
-    if m["run"] and not (steps_given and not m.get("either")) and not \
-            (end_given and not m.get("either")):
+    runs = m["run"] and not (steps_given and not m.get("either")) and not \
+        (end_given and not m.get("either"))
+    # check sees the deck that run will run: the same few steps
+    short = ["--set", f"simulation.steps={RUN_STEPS}"] if runs else []
+    cmd = [lbdem, "check", str(deck), *setargs, *short, *rsargs]
+    phases.append(("check", cmd, None))
+    if runs:
         out = substitute(m, sandbox, m["out"])
         cmd = [lbdem, "run", str(deck), "--out", out, "--quiet", "--threads", m["threads"],
                *setargs, "--set", f"simulation.steps={RUN_STEPS}", *rsargs]
