@@ -230,17 +230,15 @@ def check_refuses_what_the_watchdog_stops(out):
 
 
 # 13. The list-mode overlap check is O(N): 210 000 listed particles pass check quickly.
-@case
-def huge_particle_list_checks_quickly(out):
+def list_deck(path, n=210_000):
+    """A deck of n listed 10 µm spheres on a cubic lattice 12 µm apart (216 000 sites)."""
     side, s = 60, 12e-6  # 216 000 sites of a cubic lattice, 12 µm apart, 10 µm spheres
-    n = 210_000
     pos = []
     for k in range(n):
         i, j, l = k // (side * side), (k // side) % side, k % side
         pos += [7e-6 + s * i, 7e-6 + s * j, 7e-6 + s * l]
     L = side * s + 2e-6
-    deck = out / "list.toml"
-    deck.write_text(f"""[simulation]
+    path.write_text(f"""[simulation]
 dimension = 3
 steps = 1
 [geometry]
@@ -260,6 +258,13 @@ surface_energy = 8.29e-5
 mode = "list"
 positions = [{", ".join(f"{v:.9g}" for v in pos)}]
 """)
+    return pos
+
+
+@case
+def huge_particle_list_checks_quickly(out):
+    deck = out / "list.toml"
+    pos = list_deck(deck)
     p = lbdem("check", deck, expect=0, timeout=600)
     check(p.wall < SLOW * 30, f"check took {p.wall:.1f} s")  # O(N²) took 99 s on main
     # and an overlap is still found, naming the pair
@@ -323,18 +328,20 @@ def non_finite_derived_numbers_refused(out):
 
 
 @case
-def signal_right_after_start_is_exit_5(out):
-    # SIGTERM while lbdem reads the deck or builds the scene (before any set-up loop)
-    for delay in (0.15, 0.3):
-        p = subprocess.Popen([str(LBDEM), "run", ROOT / "inputs/dem_equilibrium.toml", "--out",
-                              out / str(delay), "--quiet"], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-        time.sleep(delay)
-        p.send_signal(signal.SIGTERM)
-        _, err = p.communicate(timeout=60)
-        check(p.returncode in (0, 5), f"after {delay} s: exit {p.returncode}\n{err}")
-        if (out / str(delay) / "run.json").exists():
-            check(status(out / str(delay)) in ("interrupted", "completed"), status(out / str(delay)))
+def signal_while_the_deck_is_read_is_exit_5(out):
+    # SIGTERM while lbdem reads a large deck (210 000 listed particles), before run() and its
+    # set-up: the handler is installed at main's start, the run ends with exit 5
+    deck = out / "list.toml"
+    list_deck(deck)
+    p = subprocess.Popen([str(LBDEM), "run", deck, "--out", out / "r", "--quiet",
+                          "--set", "simulation.steps=1000000"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(0.3)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=600)
+    check(p.returncode == 5, f"exit {p.returncode}, expected 5\n{err[-1000:]}")
+    if (out / "r/run.json").exists():
+        check(status(out / "r") == "interrupted", status(out / "r"))
 
 
 @case
