@@ -329,14 +329,17 @@ def non_finite_derived_numbers_refused(out):
 
 @case
 def signal_while_the_deck_is_read_is_exit_5(out):
-    # SIGTERM while lbdem reads a large deck (210 000 listed particles), before run() and its
-    # set-up: the handler is installed at main's start, the run ends with exit 5
+    # SIGTERM while lbdem reads a large deck (210 000 listed particles) or builds its scene,
+    # before run()'s set-up: the handler is installed at main's start, the run ends with exit 5
+    # (the previous binary installed it at the time loop and died by the signal)
     deck = out / "list.toml"
     list_deck(deck)
     p = subprocess.Popen([str(LBDEM), "run", deck, "--out", out / "r", "--quiet",
                           "--set", "simulation.steps=1000000"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
-    time.sleep(0.3)
+    # after the process started (a signal during the dynamic loader's work is the default
+    # action, before any code of ours), while it reads the deck or builds the scene
+    time.sleep(1.0)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=600)
     check(p.returncode == 5, f"exit {p.returncode}, expected 5\n{err[-1000:]}")
