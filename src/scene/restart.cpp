@@ -79,8 +79,8 @@ std::string hex(std::uint64_t v) {
 }
 
 /// What the handler writes over run.json when a second signal ends the process: prepared
-/// beforehand (the handler only calls async-signal-safe open/write/rename). Never freed: one
-/// per run, and the handler may be reading the previous one.
+/// beforehand (the handler only calls async-signal-safe open/write/rename). One per run, kept
+/// until exit (the handler may be reading the previous one).
 struct KillRecord {
   std::string path, tmp, text;
 };
@@ -223,7 +223,12 @@ void set_kill_record(const std::filesystem::path& run_json, std::string text) {
   const std::string tmp =
       (run_json.parent_path() / fmt::format(".{}.tmp.{}", run_json.filename().string(), ::getpid()))
           .string();
-  g_kill_record.store(new KillRecord{run_json.string(), tmp, std::move(text)});
+  // Kept for the life of the process (the handler may be reading an earlier one): owned here,
+  // so nothing leaks, and freed at exit after the last run.
+  static std::vector<std::unique_ptr<KillRecord>> records;
+  records.push_back(
+      std::make_unique<KillRecord>(KillRecord{run_json.string(), tmp, std::move(text)}));
+  g_kill_record.store(records.back().get());
 }
 
 int StopSignals::received() {
