@@ -124,10 +124,12 @@ class CouplingModule final : public scene::Module {
                                     dx_ * std::sqrt(v0 * v0 + kMaxPasses / 2)));
       c_.passes = static_cast<int>(passes);
     }
+    choose_interval();
   }
 
   void initialize() override;
   double dt() const override { return dt_; }
+  long loop_interval() const override { return interval_; }
   void set_dt(double) override {}
   void pre_step() override;
   void step() override;
@@ -284,6 +286,18 @@ class CouplingModule final : public scene::Module {
   double particle_force_[3] = {0, 0, 0};
   double hold_[3] = {0, 0, 0};   ///< hold_suspension: −W/V, N/m³ (on fluid and particles)
   double g_cpl_[3] = {0, 0, 0};  ///< m/s², the coupling's body acceleration on the particles
+  // Coupling interval (fluid steps per loop step): only over a frozen fluid.
+  static constexpr long long kMaxInterval = 100000;
+  /// auto: the particles' largest displacement per interval at the flow's largest speed, in Δx
+  static constexpr double kIntervalDisplacement = 0.02;
+  long long interval_given_ = 0;  ///< 0: auto
+  long interval_ = 1;
+  double interval_umax_ = 0;  ///< m/s, the flow speed auto used (0: none known)
+  std::string interval_where_;
+  bool frozen_fluid() const {
+    return !c_.two_way && (c_.fluid_field == "analytic" || c_.fluid_field == "steady");
+  }
+  void choose_interval();
   // wall time spent in the coupling (s): node fields, particle hooks, exchange
   double wall_fields_ = 0, wall_hooks_ = 0, wall_exchange_ = 0;
 };
@@ -315,6 +329,18 @@ void CouplingModule::read(const scene::Deck& d) {
   c_.mobility_factor = d.real("coupling.self_mobility_factor");
   c_.drag_per_fluid_step = d.string("coupling.drag_update") == "fluid_step";
   c_.reference = d.string("coupling.reference");
+  {
+    const std::string iv = d.string("coupling.interval");
+    interval_where_ = d.where("coupling.interval");
+    if (iv != "auto") {
+      char* end = nullptr;
+      const long long v = std::strtoll(iv.c_str(), &end, 10);
+      if (iv.empty() || *end != '\0' || v < 1 || v > kMaxInterval)
+        d.fail("coupling.interval",
+               fmt::format("\"{}\" is neither auto nor an integer from 1 to {}", iv, kMaxInterval));
+      interval_given_ = v;
+    }
+  }
   c_.start_with_fluid = d.string("coupling.initial_velocity") == "fluid";
   if (c_.reference == "fixed_bed" &&
       !(geom_.periodic[0] && geom_.periodic[1] && (geom_.dimension == 2 || geom_.periodic[2])))
@@ -330,6 +356,31 @@ void CouplingModule::read(const scene::Deck& d) {
       !(geom_.shape == scene::Shape::kChannel || geom_.shape == scene::Shape::kPipe ||
         geom_.shape == scene::Shape::kDuct))
     d.fail("coupling.fluid_field", "analytic needs a channel, duct or pipe with a drive");
+}
+
+void CouplingModule::choose_interval() {
+  // The flow's largest speed: the developed profile at the centre of the section.
+  const fluid::GridView g = port_->grid();
+  const double xi[3] = {0.5 * g.n[0], 0.5 * g.n[1], g.dim == 3 ? 0.5 * g.n[2] : 0.5};
+  double u[3] = {0, 0, 0};
+  const double ulat = port_->analytic_velocity(xi, u) ? std::abs(u[0]) : 0.0;
+  interval_umax_ = ulat * dx_ / dt_;
+  if (!frozen_fluid()) {
+    if (interval_given_ > 1)
+      throw DeckError("coupling.interval", interval_where_,
+                      fmt::format("{} needs a frozen fluid (mode = \"one_way\" with fluid_field = "
+                                  "\"analytic\" or \"steady\"): a live fluid steps every fluid "
+                                  "step, so the interval is 1",
+                                  interval_given_));
+    interval_ = 1;
+    return;
+  }
+  if (interval_given_ > 0) {
+    interval_ = static_cast<long>(interval_given_);
+  } else {
+    const double m = ulat > 0 ? std::floor(kIntervalDisplacement / ulat) : 1.0;
+    interval_ = static_cast<long>(std::clamp(m, 1.0, double(kMaxInterval)));
+  }
 }
 
 // ------------------------------------------------------------------ fields
@@ -956,6 +1007,17 @@ void CouplingModule::report(Report& r) const {
   const double tau_p = rho_p * d * d / (18 * mu_);
   r.add("particle relaxation time τp", tau_p, "s", "ρp d²/(18μ)");
   r.add("fluid step / τp", dt_ / tau_p, "-", "drag integrated exactly: any value is stable");
+  if (frozen_fluid())
+    r.add("coupling interval", double(interval_), "fluid steps",
+          interval_given_ > 0
+              ? std::string("coupling.interval (the fluid is frozen: the drag is refreshed once "
+                            "per loop step)")
+          : interval_umax_ > 0
+              ? fmt::format("auto: largest with U_max·interval·Δt ≤ {:g} Δx (U_max = {:.4g} m/s): "
+                            "a particle moves ≤ {:.3g} Δx between drag refreshes",
+                            kIntervalDisplacement, interval_umax_,
+                            interval_umax_ * double(interval_) * dt_ / dx_)
+              : std::string("auto: no analytic flow speed, 1"));
   // flow scale: the developed profile at the centre of the section
   double U = 0;
   {

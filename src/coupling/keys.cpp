@@ -53,6 +53,12 @@ void declare_keys(scene::Schema& s) {
            "multi-rate windows open with such closures (docs/coupling.md, \"Drag update\")")
       .fallback(std::string("sub_step"))
       .choices({"sub_step", "fluid_step"});
+  s.string("coupling.interval",
+           "fluid steps per loop step (the drag's refresh interval) over a frozen fluid (one_way "
+           "with fluid_field = analytic or steady): auto (the largest with U_max·interval·Δt ≤ "
+           "0.02 Δx, printed by check) or a positive integer; a live fluid steps every fluid "
+           "step (1)")
+      .fallback(std::string("auto"));
   s.boolean("coupling.stress_forces",
             "pressure-gradient and viscous-stress forces V_p ∇·σ on the particles (model A); "
             "zero with fluid_field = analytic (developed flow: ∇·σ + ρ_f G = 0)")

@@ -3,6 +3,7 @@ add_library(lbdem_dem STATIC
   dem_keys.cpp
   dem_module.cpp
   injector.cpp
+  islands.cpp
   multirate.cpp
   dem_probe.cpp
   dem_solver.cpp

@@ -107,6 +107,13 @@ void declare_keys(scene::Schema& s) {
             "sub-steps (same contacts, never a missed one; needs a drag that does not depend on "
             "the slip velocity, e.g. Stokes, else plain sub-steps)")
       .fallback(true);
+  s.boolean("particles.time_step.implicit_aggregates",
+            "within multi-rate windows, particles held by adhered JKR contacts (normal forces "
+            "only: tangential, rolling and twisting \"none\") and out of reach of anything else "
+            "take one linearly implicit step per window instead of the contact sub-steps; onset "
+            "and break stay at the contact step (docs/dem.md, \"Implicit aggregates\"; off in "
+            "two-way coupling)")
+      .fallback(true);
   s.real("particles.time_step.safety", "-",
          "factor on min(0.2 T_Rayleigh, t_Hertz/30, T_JKR/30, τ_drag/5)")
       .fallback(1.0)

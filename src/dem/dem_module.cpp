@@ -248,6 +248,8 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   criteria_ = time_step_criteria(ti);
   safety_ = d.real("particles.time_step.safety");
   multirate_ = d.boolean("particles.time_step.multirate");
+  islands_ = d.boolean("particles.time_step.implicit_aggregates") &&
+             !(d.has_value("coupling.mode") && d.string("coupling.mode") == "two_way");
   dt_auto_ = automatic_time_step(criteria_, safety_, &dt_source_);
   auto_source_ = dt_source_;
   allow_unsafe_ = d.boolean("particles.time_step.allow_unsafe");
@@ -290,7 +292,8 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   if (vcase_ != "none") {  // the probes measure particles 0 (and 1): they must exist
     const bool wall = vcase_ == "wall_collision" || vcase_ == "sliding";
     const std::size_t need = vcase_ == "freeze" ? 0 : wall ? 1 : 2;
-    const std::size_t n = d.reals("particles.init.positions").size() / static_cast<std::size_t>(dim);
+    const std::size_t n =
+        d.reals("particles.init.positions").size() / static_cast<std::size_t>(dim);
     if (n < need)
       d.fail("particles.init.positions",
              fmt::format("validation case {} needs {} particle(s) in the list; it has {}", vcase_,
@@ -529,6 +532,7 @@ void ParticleModule::initialize() {
   solver_ = std::make_unique<DemSolver>(cfg_);
   if (external_) solver_->set_external_force(external_);
   solver_->set_multirate(multirate_);
+  solver_->set_islands(islands_);
   ParticleStore& st = solver_->particles();
   for (auto& q : ps) {
     if (init_.frozen) q.flags = static_cast<std::uint8_t>(q.flags | kFrozen);
@@ -747,9 +751,11 @@ void ParticleModule::results(scene::NamedValues& out) const {
   out.emplace_back("particles_steps", static_cast<double>(solver_->steps()));
   {  // multi-rate (diagnostics of this process: a restarted run counts from its restart)
     const MultirateStats& m = solver_->multirate_stats();
-    const double all = m.busy + m.free;
+    const double all = m.busy + m.free + m.island;
     out.emplace_back("particles_multirate_windows", static_cast<double>(m.windows));
     out.emplace_back("particles_multirate_free_share", all > 0 ? m.free / all : 0.0);
+    out.emplace_back("particles_multirate_island_share", all > 0 ? m.island / all : 0.0);
+    out.emplace_back("particles_multirate_island_rejects", static_cast<double>(m.island_rejects));
   }
   if (probe_) probe_->results(*solver_, out);
   if (injector_) {

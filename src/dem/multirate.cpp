@@ -36,6 +36,13 @@ constexpr Real kReachFloor = 1e-3;
 /// A window needs at least this share of free particles (else plain steps: the bookkeeping
 /// would cost more than it saves).
 constexpr double kMinFreeShare = 0.125;
+/// Share of the particles that only their displacement since the last build keeps from being
+/// free or in an island above which the window rebuilds first.
+constexpr double kSkinShare = 0.05;
+/// An island member's net force (its contacts' sum included) at most this share of its
+/// contacts' pull-off force F_c: an aggregate in quasi-static balance with the flow (the drag on
+/// a member is ~10⁻³ F_c in the paper's cases), not one being pulled apart.
+constexpr double kIslandLoad = 0.05;
 }  // namespace
 
 void DemSolver::advance(long m) {
@@ -64,6 +71,9 @@ bool DemSolver::classify_window(Real T) {
   mr_cand_.assign(n, 0);
   mr_d_.assign(n, 0);
   mr_reach_.assign(n, 0);
+  const bool islands = islands_usable();
+  if (islands) mr_iok_.assign(n, 0), mr_loc_.resize(n);
+  const Real lo_overlap = island_min_overlap_ratio();
   const Real lim = 0.5 * cfg_.skin;
   const bool drag = drag_on_, two_d = cfg_.dimension == 2, remove_x = cfg_.remove_outside_x;
   const Real xlo = cfg_.lo[0], xhi = cfg_.hi[0];
@@ -79,27 +89,44 @@ bool DemSolver::classify_window(Real T) {
     return norm(d) - (P.r[i] + P.r[j]);
   };
   auto never = [&](std::int64_t k) { return !mono_ && pc_[static_cast<std::size_t>(k)].m == 0; };
-  long n_free = 0, n_cand = 0;
+  long n_free = 0, n_cand = 0, n_skin = 0;
   detail::run_team(team, [&] {
   // 1. Candidates: no contact, a bounded flight that stays inside the skin, the walls and the
-  //    open ends.
-#pragma omp for schedule(static) reduction(+ : n_cand)
+  //    open ends. With implicit aggregates, a particle whose contacts are all adhered (active,
+  //    no onset pending, partners neither driven nor leaving) and that has no wall contact is an
+  //    island candidate (4) under the same flight tests, with twice the flight bound plus the
+  //    reach floor (its contact forces change within the window).
+#pragma omp for schedule(static) reduction(+ : n_cand, n_skin)
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint8_t fl = P.flags[i];
       const V3 v{P.vx[i], P.vy[i], P.vz[i]};
       const Real speed = norm(v), r = P.r[i];
       Real reach = 2 * speed * T + kReachFloor * r;
       bool cand = !(fl & kRemove);
-      for (std::int64_t k = first[i]; cand && k < first[i + 1]; ++k)
-        cand = !hist_[static_cast<std::size_t>(k)].active && !touch_[static_cast<std::size_t>(k)];
-      for (std::int64_t q = in_first[i]; cand && q < in_first[i + 1]; ++q) {
+      bool isl = islands && !(fl & (kRemove | kFrozen | kDriven));
+      bool adhered = false;  // at least one active contact
+      auto look = [&](std::size_t k, std::size_t j) {
+        const ContactHistory& hk = hist_[k];
+        if (hk.active) {
+          cand = false;
+          adhered = true;
+          if (hk.pending != 0 || (P.flags[j] & (kDriven | kRemove))) isl = false;
+        } else if (touch_[k]) {
+          cand = isl = false;
+        }
+      };
+      for (std::int64_t k = first[i]; (cand || isl) && k < first[i + 1]; ++k)
+        look(static_cast<std::size_t>(k), static_cast<std::size_t>(nl_.pj[k]));
+      for (std::int64_t q = in_first[i]; (cand || isl) && q < in_first[i + 1]; ++q) {
         const auto k = static_cast<std::size_t>(in_pair[q]);
-        cand = !hist_[k].active && !touch_[k];
+        look(k, static_cast<std::size_t>(nl_.pi[k]));
       }
-      for (int w = 0; cand && w < nw; ++w)
-        cand = !P.wall_hist[i * static_cast<std::size_t>(nw) + static_cast<std::size_t>(w)].active;
+      for (int w = 0; (cand || isl) && w < nw; ++w)
+        if (P.wall_hist[i * static_cast<std::size_t>(nw) + static_cast<std::size_t>(w)].active)
+          cand = isl = false;
+      isl = isl && adhered;
       Real d = 0;
-      if (cand) {
+      if (cand || isl) {
         if (fl & kFrozen) {
           d = 0;
         } else if (fl & kDriven) {
@@ -115,19 +142,22 @@ bool DemSolver::classify_window(Real T) {
             d = speed * T + 0.5 * norm(F) * P.inv_m[i] * T * T;
           }
         }
-        d = d * (1 + 1e-6) + 1e-9 * r;
+        d = isl ? 2 * d + kReachFloor * r : d * (1 + 1e-6) + 1e-9 * r;
         const V3 x{P.x[i], P.y[i], P.z[i]};
         const V3 db{x.x - P.xb[i], x.y - P.yb[i], x.z - P.zb[i]};
-        cand = std::isfinite(d) && norm(db) + d < lim;
-        if (cand && remove_x) cand = x.x - d >= xlo && x.x + d <= xhi;
-        for (int w = 0; cand && w < nw; ++w)
-          cand = -wall_geometry(cfg_.walls[static_cast<std::size_t>(w)], x, r).delta > d;
-        reach = std::max(reach, d);
+        bool in = std::isfinite(d) && norm(db) + d < lim;
+        if (!in && std::isfinite(d) && d < lim) ++n_skin;  // a rebuild would make it a candidate
+        if (in && remove_x) in = x.x - d >= xlo && x.x + d <= xhi;
+        for (int w = 0; in && w < nw; ++w)
+          in = -wall_geometry(cfg_.walls[static_cast<std::size_t>(w)], x, r).delta > d;
+        cand = cand && in;
+        isl = isl && in;
+        if (cand || isl) reach = std::max(reach, d);
       }
-      mr_cand_[i] = cand ? 1 : 0;
+      mr_cand_[i] = cand ? 1 : isl ? 4 : 0;
       mr_d_[i] = d;
       mr_reach_[i] = reach;
-      n_cand += cand ? 1 : 0;
+      n_cand += (cand || isl) ? 1 : 0;
     }
     // Too few candidates for a window (an aggregated or clogged channel): decline before the
     // gap pass (every thread reads the same reduced count after the loop's barrier).
@@ -136,6 +166,50 @@ bool DemSolver::classify_window(Real T) {
       //    its reach, so one pass decides).
 #pragma omp for schedule(static) reduction(+ : n_free)
     for (std::size_t i = 0; i < n; ++i) {
+      if (mr_cand_[i] == 4) {
+        // Island candidate: every active contact's partner a candidate or frozen (an anchor),
+        // its overlap above the band for any motion within both bounds; every other listed
+        // pair beyond the bound plus the partner's reach. (Partners of active contacts are
+        // never free candidates, so mr_cand_ is read only where pass 2 does not write.)
+        bool ok = true;
+        const Real d = mr_d_[i];
+        auto test = [&](std::int64_t k, std::size_t j) {
+          const bool active = hist_[static_cast<std::size_t>(k)].active;
+          if (!active && mr_cand_[j] != 4) return never(k) || pair_gap(k) > d + mr_reach_[j];
+          if (active && !(mr_cand_[j] == 4 || (P.flags[j] & kFrozen))) return false;
+          // The pair's relative motion over the window from its relative velocity: the normal
+          // part moves the overlap, the tangential one only to second order (|v T|²/dist). A
+          // contact holds its partners against a slowly changing load (the drag differences),
+          // so the load, not a terminal velocity, is what may change it: the member's net force
+          // must be far below the pull-off force (a load near pull-off is resolved at the
+          // contact step).
+          const auto ii = static_cast<std::size_t>(nl_.pi[k]),
+                     jj = static_cast<std::size_t>(nl_.pj[k]);
+          const V3 sh = nl_.shift[nl_.shift_code[k]];
+          const V3 dx{P.x[jj] + sh.x - P.x[ii], P.y[jj] + sh.y - P.y[ii], P.z[jj] + sh.z - P.z[ii]};
+          const Real dist = norm(dx);
+          const V3 a{P.vx[ii] - P.vx[jj], P.vy[ii] - P.vy[jj], P.vz[ii] - P.vz[jj]};
+          const Real move = norm(a) * T, nmove = std::fabs(dot(a, dx)) / dist * T;
+          if (active) {
+            const PairConst& pc = mono_ ? mono_c_ : pc_[static_cast<std::size_t>(k)];
+            const Real delta = P.r[ii] + P.r[jj] - dist;
+            const V3 F{P.fx[i], P.fy[i], two_d ? 0.0 : P.fz[i]};
+            return norm(F) <= kIslandLoad * pc.jkr.F_c &&
+                   delta - 2 * (nmove + move * move / dist) >= lo_overlap * pc.jkr.delta_c;
+          }
+          // Another candidate apart: its relative motion here (form_islands() asks for the
+          // bounds when the two end in different islands).
+          return pair_gap(k) > 2 * move + kReachFloor * std::min(P.r[i], P.r[j]);
+        };
+        for (std::int64_t k = first[i]; ok && k < first[i + 1]; ++k)
+          ok = test(k, static_cast<std::size_t>(nl_.pj[k]));
+        for (std::int64_t q = in_first[i]; ok && q < in_first[i + 1]; ++q) {
+          const std::int64_t k = in_pair[q];
+          ok = test(k, static_cast<std::size_t>(nl_.pi[k]));
+        }
+        mr_iok_[i] = ok ? 1 : 0;
+        continue;
+      }
       if (!mr_cand_[i]) continue;
       bool ok = true;
       const Real d = mr_d_[i];
@@ -150,15 +224,52 @@ bool DemSolver::classify_window(Real T) {
       if (ok) mr_cand_[i] = 2, ++n_free;
     }
   });
-  if (n_free == 0 || static_cast<double>(n_free) < kMinFreeShare * double(n)) return false;
+  const long n_island = islands && n_cand > 0 ? form_islands(T) : 0;
+  if (!islands) island_first_.assign(1, 0), island_.clear();
+  // Many candidates held back by their displacement since the last build: rebuild first
+  // (multirate_window takes one plain step that rebuilds, then classifies again).
+  skin_limited_ = islands && static_cast<double>(n_skin) > kSkinShare * static_cast<double>(n);
+  if (skin_limited_) return false;
+  // A frozen particle in contact whose moving partners are all free or in islands takes no
+  // sub-step (it never moves, and no busy particle needs its pairs): it joins the free list (its
+  // drag bookkeeping) and, when islands exist, the window's end evaluation (the pairs it is the
+  // first particle of).
+  if (n_island > 0) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (mr_cand_[i] != 0 || !(P.flags[i] & kFrozen) || (P.flags[i] & kRemove)) continue;
+      bool alone = true;
+      for (std::int64_t k = first[i]; alone && k < first[i + 1]; ++k) {
+        const auto j = static_cast<std::size_t>(nl_.pj[k]);
+        alone = (P.flags[j] & kFrozen) || mr_cand_[j] == 2 || mr_cand_[j] == 3;
+      }
+      for (std::int64_t q = in_first[i]; alone && q < in_first[i + 1]; ++q) {
+        const auto j = static_cast<std::size_t>(nl_.pi[in_pair[q]]);
+        alone = (P.flags[j] & kFrozen) || mr_cand_[j] == 2 || mr_cand_[j] == 3;
+      }
+      if (alone) mr_cand_[i] = 5, ++n_free;
+    }
+  }
+  const long n_skip = n_free + n_island;
+  if (n_skip == 0 || static_cast<double>(n_skip) < kMinFreeShare * double(n)) return false;
   busy_.clear();
   free_.clear();
-  for (std::size_t i = 0; i < n; ++i)
-    (mr_cand_[i] == 2 ? free_ : busy_).push_back(static_cast<std::int32_t>(i));
+  eval_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t c = mr_cand_[i];
+    if (c == 2 || c == 5) {
+      free_.push_back(static_cast<std::int32_t>(i));
+      if (c == 5) eval_.push_back(static_cast<std::int32_t>(i));
+      continue;
+    }
+    if (c != 3) busy_.push_back(static_cast<std::int32_t>(i));
+    eval_.push_back(static_cast<std::int32_t>(i));  // evaluated at the window's end
+  }
   const std::size_t na = busy_.size();
   mr_allow2_.assign(na, 0);
   mr_x0_.resize(na);
-  // 3. Allowance of each busy particle: the smallest gap − d_j over its free partners.
+  // 3. Allowance of each busy particle: the smallest gap − d_j over its free partners and the
+  //    island members it is not in contact with (an active pair is a frozen particle's anchor:
+  //    it does not move).
   detail::run_team(team, [&] {
 #pragma omp for schedule(static)
     for (std::size_t q = 0; q < na; ++q) {
@@ -166,12 +277,16 @@ bool DemSolver::classify_window(Real T) {
       Real allow = std::numeric_limits<Real>::infinity();
       for (std::int64_t k = first[i]; k < first[i + 1]; ++k) {
         const auto j = static_cast<std::size_t>(nl_.pj[k]);
-        if (mr_cand_[j] == 2 && !never(k)) allow = std::min(allow, pair_gap(k) - mr_d_[j]);
+        if ((mr_cand_[j] == 2 || mr_cand_[j] == 3) && !never(k) &&
+            !hist_[static_cast<std::size_t>(k)].active)
+          allow = std::min(allow, pair_gap(k) - mr_d_[j]);
       }
       for (std::int64_t p = in_first[i]; p < in_first[i + 1]; ++p) {
         const std::int64_t k = in_pair[p];
         const auto j = static_cast<std::size_t>(nl_.pi[k]);
-        if (mr_cand_[j] == 2 && !never(k)) allow = std::min(allow, pair_gap(k) - mr_d_[j]);
+        if ((mr_cand_[j] == 2 || mr_cand_[j] == 3) && !never(k) &&
+            !hist_[static_cast<std::size_t>(k)].active)
+          allow = std::min(allow, pair_gap(k) - mr_d_[j]);
       }
       mr_allow2_[q] = allow * allow;
       mr_x0_[q] = {P.x[i], P.y[i], P.z[i]};
@@ -255,6 +370,12 @@ long DemSolver::multirate_window(long L) {
   const Real dt = cfg_.dt;
   const bool ok = classify_window(static_cast<Real>(L) * dt);
   times_.multirate += seconds(t0, Clock::now());
+  if (!ok && skin_limited_) {
+    skin_limited_ = false;
+    need_rebuild_ = true;
+    step();
+    return 1;
+  }
   if (!ok) {
     ++mr_.declined;
     for (long k = 0; k < L; ++k) step();
@@ -314,18 +435,27 @@ long DemSolver::multirate_window(long L) {
       const bool clean = last && !need_rebuild_ && !leave && !viol && maxd2 <= lim2;
       Real maxf = 0;
       sync_free(Ts, clean, maxf);
-      const int leave_free = remove_x ? mark_outside_x(free_.data(), free_.size()) : 0;
+      // Islands: one implicit step to Ts, their velocity half a sub-step earlier (their forces
+      // are evaluated below, with the busy ones').
+      solve_islands(Ts, maxf);
+      int leave_free = remove_x ? mark_outside_x(free_.data(), free_.size()) : 0;
+      if (remove_x && !island_.empty())
+        leave_free |= mark_outside_x(island_.data(), island_.size());
       const auto t3 = Clock::now();
       times_.multirate += seconds(t2, t3);
       mr_.busy += static_cast<double>(s) * static_cast<double>(na);
       mr_.free += static_cast<double>(s) * static_cast<double>(free_.size());
+      mr_.island += static_cast<double>(s) * static_cast<double>(island_.size());
       if (clean) {
         // (The classification keeps every free flight inside the skin and the open ends; were
         // it not so by rounding, the next step's checks rebuild.)
         if (leave_free || maxf > lim2) need_rebuild_ = true;
         froze_flag_ = 0;
         probe_hit_flag_ = 0;
-        detail::run_team(team, [&] { force_team(true, act, na); });
+        const std::int32_t* ev = island_.empty() ? act : eval_.data();
+        const std::size_t ne = island_.empty() ? na : eval_.size();
+        detail::run_team(ne >= kStepParallelMin ? team_.size : 1,
+                         [&] { force_team(true, ev, ne); });
         if (froze_flag_) need_rebuild_ = true;
         wall_probe_active_ = probe_hit_flag_ != 0;
         times_.contacts += seconds(t3, Clock::now());

@@ -20,11 +20,12 @@ namespace lbdem::scene {
 
 namespace {
 
-/// Keys a restart may change: the run's length, what is written, and the multi-rate switch
-/// (the speed of the particle sub-steps, not their physics: docs/dem.md).
+/// Keys a restart may change: the run's length, what is written, and the multi-rate switches
+/// (how the particle sub-steps are integrated, not the model: docs/dem.md).
 bool restart_may_change(const std::string& key) {
   return key == "simulation.end_time" || key == "simulation.steps" ||
-         key.rfind("output.", 0) == 0 || key == "particles.time_step.multirate";
+         key.rfind("output.", 0) == 0 || key == "particles.time_step.multirate" ||
+         key == "particles.time_step.implicit_aggregates";
 }
 
 /// Keys added after checkpoints were first written, with the value that reproduces what the
@@ -33,6 +34,7 @@ const char* legacy_value(const std::string& key) {
   if (key == "particles.contact.locate_events") return "false";
   if (key == "particles.contact.damping_velocity") return "\"half_step\"";
   if (key == "coupling.drag_update") return "\"sub_step\"";
+  if (key == "coupling.interval") return "\"1\"";
   return nullptr;
 }
 

@@ -70,9 +70,22 @@ Scene build_scene(const Deck& deck) {
 
   // Loop step: the fluid step; particles sub-cycle inside it at no more than their own step.
   if (s.fluid) {
-    s.dt = s.fluid->dt();
+    // Over a frozen fluid the coupling may ask for several fluid steps per loop step (its drag
+    // refresh interval, coupling.interval); the fluid itself does not step then.
+    s.dt = s.fluid->dt() * static_cast<double>(s.coupling ? s.coupling->loop_interval() : 1);
     if (s.particles) {
-      s.n_sub = std::max<long>(1, static_cast<long>(std::ceil(s.dt / s.particles->dt() - 1e-9)));
+      const double sub = std::ceil(s.dt / s.particles->dt() - 1e-9);
+      // A step that small is a deck error (an impact speed or a stiffness far beyond what the
+      // deck means), not a run: refuse it before it runs for days.
+      constexpr double kMaxSub = 1e6;
+      if (!(sub <= kMaxSub))
+        deck.fail("particles",
+                  fmt::format("the particles' step {:.3g} s is {:.3g} sub-steps per loop step of "
+                              "{:.3g} s (limit {:g}): `lbdem check` shows which criterion sets it "
+                              "(an impact speed from particles.init.velocity_rms or "
+                              "particles.time_step.impact_speed, the stiffness, the drag)",
+                              s.particles->dt(), sub, s.dt, kMaxSub));
+      s.n_sub = std::max<long>(1, static_cast<long>(sub));
       s.particles->set_dt(s.dt / static_cast<double>(s.n_sub));
     }
   } else {
@@ -121,8 +134,12 @@ namespace {
 constexpr double kMemoryFraction = 0.8;
 
 void add_loop_report(const Scene& s, Report& r) {
-  r.add("loop step", s.dt, "s", s.fluid ? "fluid step" : "particle step");
-  if (s.fluid && s.particles) r.add("particle sub-steps per fluid step", double(s.n_sub), "-");
+  const long iv = s.coupling ? s.coupling->loop_interval() : 1;
+  r.add("loop step", s.dt, "s",
+        !s.fluid ? "particle step"
+        : iv > 1 ? fmt::format("{} fluid steps (coupling interval)", iv)
+                 : std::string("fluid step"));
+  if (s.fluid && s.particles) r.add("particle sub-steps per loop step", double(s.n_sub), "-");
   r.add("steps", double(s.steps), "-");
   r.add("simulated time", double(s.steps) * s.dt, "s");
   double mem = 0, largest = 0;

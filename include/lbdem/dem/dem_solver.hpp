@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "lbdem/analysis/kernels/union_find.hpp"
 #include "lbdem/dem/contact/contact_law.hpp"
 #include "lbdem/dem/neighbors/neighbor_list.hpp"
 #include "lbdem/dem/particle_store.hpp"
@@ -20,6 +21,9 @@ class State;
 }
 
 namespace lbdem::dem {
+
+/// δ/δ_c below which an implicit aggregate's contact may not go (islands.cpp).
+Real island_min_overlap_ratio();
 
 /// Per-particle force/torque arrays an external force adds into (N, N m), indexed by slot.
 struct ForceArrays {
@@ -102,11 +106,13 @@ struct DemPhaseTimes {
 /// What advance() did (diagnostics, not part of the state): particle-steps taken at the contact
 /// step and skipped by free flights, windows, and windows that ended before their last sub-step.
 struct MultirateStats {
-  long windows = 0;   ///< multi-rate windows run
-  long early = 0;     ///< ended early (a busy particle left its allowance, a rebuild, ...)
-  long declined = 0;  ///< classified, but too few free particles: plain steps instead
-  double busy = 0;    ///< particle-steps at the contact step inside windows
-  double free = 0;    ///< particle-steps replaced by free flights
+  long windows = 0;         ///< multi-rate windows run
+  long early = 0;           ///< ended early (a busy particle left its allowance, a rebuild, ...)
+  long declined = 0;        ///< classified, but too few free particles: plain steps instead
+  double busy = 0;          ///< particle-steps at the contact step inside windows
+  double free = 0;          ///< particle-steps replaced by free flights
+  double island = 0;        ///< particle-steps replaced by implicit aggregate steps
+  long island_rejects = 0;  ///< island members that left their bound or band (should stay 0)
 };
 
 /// Statistics for series.csv and the checks (all deterministic: serial sums).
@@ -139,6 +145,10 @@ class DemSolver {
   /// bits for any thread count; off (or drag that depends on v): m plain steps.
   void advance(long m);
   void set_multirate(bool on) { multirate_ = on; }
+  /// Implicit aggregates inside multi-rate windows (src/dem/islands.cpp, docs/dem.md): used
+  /// where the contact law has normal forces only (JKR, no sliding, rolling or twisting).
+  void set_islands(bool on) { islands_ = on; }
+  bool islands() const { return islands_; }
   bool multirate() const { return multirate_; }
   const MultirateStats& multirate_stats() const { return mr_; }
   Real dt() const { return cfg_.dt; }
@@ -244,7 +254,21 @@ class DemSolver {
   /// (the next force evaluation's second half kick brings it to Ts), accumulators over the same
   /// time; max displacement² since the last build.
   void sync_free(Real Ts, bool whole, Real& maxd2);
-  std::vector<std::int32_t> busy_, free_;   ///< slots, ascending
+  std::vector<std::int32_t> busy_, free_;  ///< slots, ascending
+  // --- implicit aggregates (islands.cpp)
+  bool islands_ = false;
+  bool skin_limited_ = false;  ///< the last classification asked for a rebuild first
+  bool islands_usable() const;
+  /// Islands of the window from the candidates (mr_cand_ 4 → 3 member, 0 busy); returns members.
+  long form_islands(Real T);
+  /// One backward Euler step of length Ts for every island; max displacement² since the build.
+  void solve_islands(Real Ts, Real& maxd2);
+  std::vector<std::int32_t> island_;           ///< member slots grouped by island
+  std::vector<std::int64_t> island_first_{0};  ///< CSR offsets of the islands in island_
+  std::vector<std::int32_t> eval_;             ///< busy and island slots, ascending
+  std::vector<std::uint8_t> mr_iok_, island_bad_;
+  std::vector<std::int32_t> mr_loc_, island_head_, island_count_;
+  analysis::UnionFind island_uf_;
   std::vector<std::uint8_t> mr_cand_;       ///< per slot: free candidate, then free
   std::vector<Real> mr_d_, mr_reach_;       ///< per slot: free flight bound, reach for partners
   std::vector<Real> mr_allow2_;             ///< per busy index: allowance² of its displacement

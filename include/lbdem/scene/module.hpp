@@ -41,6 +41,9 @@ class Module {
   virtual void initialize() = 0;
   /// Natural time step of the module, s.
   virtual double dt() const = 0;
+  /// Fluid steps per loop step this module asks for (the coupling over a frozen fluid: its
+  /// drag refresh interval); 1 for the others.
+  virtual long loop_interval() const { return 1; }
   /// Use this step instead (sub-cycling: never larger than dt()).
   virtual void set_dt(double dt_s) = 0;
   /// Advance by one step.

@@ -104,6 +104,7 @@ count = {np}
 [coupling]
 mode = "one_way"
 fluid_field = "steady"
+interval = "1"          # the profiles sampled every fluid step
 initial_velocity = "fluid"
 stress_forces = false
 [analysis]

@@ -172,6 +172,7 @@ positions = [{pos}]
 [coupling]
 mode = "one_way"
 fluid_field = "{field}"
+interval = "1"          # one drag refresh per fluid step: the runs compared step for step
 drag = "stokes"
 )",
                      fmt::arg("H", kH), fmt::arg("rf", kRhoF), fmt::arg("mu", kMu),

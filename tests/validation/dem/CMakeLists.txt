@@ -15,3 +15,5 @@ lbdem_add_test(test_dem_multirate SOURCES test_multirate.cpp LIBS lbdem_dem lbde
 lbdem_add_test(test_dem_contact_events SOURCES test_contact_events.cpp LIBS lbdem_dem lbdem_scene
                LABEL validation TIMEOUT 600)
 target_compile_definitions(test_dem_contact_events PRIVATE LBDEM_INPUTS_DIR="${PROJECT_SOURCE_DIR}/inputs")
+lbdem_add_test(test_dem_islands SOURCES test_islands.cpp LIBS lbdem_dem lbdem_scene
+               LABEL validation TIMEOUT 300)

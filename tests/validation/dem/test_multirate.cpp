@@ -38,6 +38,10 @@ namespace {
 
 constexpr double kH = 2.5e-4, kD = 1e-5, kU = 2.9167e-3, kMu = 1e-3;
 constexpr double kGamma = 8.29446e-4;  // φ = 15000 (γ = φ ρ_p U² R*, R* = r/2)
+/// Free flights alone: no islands, one drag refresh per fluid step (the tests of the exact
+/// flights; the islands and the interval have their own guards below).
+const char* const kFreeOnly[2] = {"particles.time_step.implicit_aggregates=false",
+                                  "coupling.interval=\"1\""};
 
 /// The 2D channel (periodic along x) in the paper's one-way setting; `particles` is the init.
 std::string channel_deck(double length, const std::string& init, const std::string& extra = {},
@@ -130,8 +134,9 @@ positions = [{:.17g}, {:.17g}, {:.17g}, {:.17g}]
   // Released at rest (not at the fluid velocity): the pair accelerates to the flow over its
   // τ_p = 14 µs (≈ 6 fluid steps), so the first windows' free flights carry the drag term
   // e·K(u − v) that a tracer at its terminal velocity never has.
+  // Free flights alone (islands off), one drag refresh per fluid step: what this test guards.
   std::vector<std::string> set = {fmt::format("particles.time_step.multirate={}", multirate),
-                                  "coupling.initial_velocity=\"deck\""};
+                                  "coupling.initial_velocity=\"deck\"", kFreeOnly[0], kFreeOnly[1]};
   if (dt_dem > 0) set.push_back(fmt::format("particles.time_step.dt={:.17g}", dt_dem));
   const auto t0 = std::chrono::steady_clock::now();
   Run r = make(channel_deck(4 * kH, init), set);
@@ -211,7 +216,7 @@ BenchRun bench_run(bool multirate, int threads, long steps) {
   // slice): the particles the random fill put that close to the bottom wall reach it and freeze.
   Run r = make(channel_deck(8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n"),
                {fmt::format("particles.time_step.multirate={}", multirate),
-                "particles.gravity=[0.0, -98.1]"});
+                "particles.gravity=[0.0, -98.1]", kFreeOnly[0], kFreeOnly[1]});
   r.solver().set_adaptive_team(false);
   for (long k = 0; k < steps; ++k) r.s.step();
   BenchRun b;
@@ -263,18 +268,32 @@ TEST(Multirate, BenchSceneFollowsTheSingleRateStepAndIsThreadIndependent) {
 struct AggregateStats {
   std::array<double, 5> v{};  ///< singlets, doublets, 3–4, ≥ 5 (particles in them), wall-attached
   double wall_s = 0;
+  long rejects = 0;         ///< island members that left their bounds
+  double island_share = 0;  ///< particle-steps taken by island steps
 };
 
-AggregateStats aggregate_run(bool multirate, int seed, double t_end) {
+/// How a statistics run integrates: the plain single-rate step (one drag refresh per fluid
+/// step), free flights only, or the defaults (free flights, islands, automatic interval).
+enum class Mode { kSingle, kFree, kDefault };
+
+AggregateStats aggregate_run(Mode mode, int seed, double t_end, double modulus = 6.5e4) {
   omp_set_num_threads(1);
   const auto t0 = std::chrono::steady_clock::now();
-  const long steps = std::lround(t_end / 2.5e-6);
-  Run r = make(channel_deck(8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n",
-                            {}, 6.5e4),
-               {fmt::format("particles.time_step.multirate={}", multirate),
-                fmt::format("simulation.seed={}", seed)});
+  std::vector<std::string> set = {fmt::format("simulation.end_time={:.17g}", t_end),
+                                  fmt::format("simulation.seed={}", seed)};
+  if (mode == Mode::kSingle)
+    set.insert(set.end(), {"particles.time_step.multirate=false", "coupling.interval=\"1\""});
+  if (mode == Mode::kFree) set.insert(set.end(), {kFreeOnly[0], kFreeOnly[1]});
+  std::string deck = channel_deck(
+      8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n", {}, modulus);
+  deck.replace(deck.find("steps = 1\n"), 10, "");  // the run's length: simulation.end_time
+  Run r = make(deck, set);
+  const long steps = r.s.steps;
+  AggregateStats a0;
   for (long k = 0; k < steps; ++k) r.s.step();
-  AggregateStats a;
+  AggregateStats a = a0;
+  a.rejects = r.solver().multirate_stats().island_rejects;
+  a.island_share = r.solver().multirate_stats().island;
   a.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto lab = r.solver().aggregate_labels();
   const auto& p = r.solver().particles();
@@ -296,8 +315,8 @@ TEST(Multirate, AggregateStatisticsWithinTheScatterOfFiveSeeds) {
   const double t_end = 0.06;
   std::vector<AggregateStats> single, multi;
   for (int seed = 1; seed <= 5; ++seed) {
-    single.push_back(aggregate_run(false, seed, t_end));
-    multi.push_back(aggregate_run(true, seed, t_end));
+    single.push_back(aggregate_run(Mode::kSingle, seed, t_end));
+    multi.push_back(aggregate_run(Mode::kFree, seed, t_end));
   }
   omp_set_num_threads(2);
   const char* names[5] = {"singlets", "doublets", "3-4", ">=5", "wall-attached"};
@@ -328,6 +347,69 @@ TEST(Multirate, AggregateStatisticsWithinTheScatterOfFiveSeeds) {
   fmt::print("wall s (5 seeds): single {:.3g}, multi-rate {:.3g}\n", wall_single, wall_multi);
   print_validation("multirate_aggregate_statistics", worst, wall_multi,
                    fmt::format("single_wall_s={:.4g} seeds=5 t_end={}", wall_single, t_end));
+}
+
+}  // namespace
+
+namespace {
+
+/// Welch's two-sample t statistic of one class over the seeds (each sample's standard deviation
+/// floored at one particle: counts are integers, and two samples that agree exactly have none).
+double welch_t(const std::vector<AggregateStats>& a, const std::vector<AggregateStats>& b, int c) {
+  auto mean_sd = [&](const std::vector<AggregateStats>& s) {
+    double m = 0, v = 0;
+    for (const auto& x : s) m += x.v[c] / double(s.size());
+    for (const auto& x : s) v += (x.v[c] - m) * (x.v[c] - m) / double(s.size() - 1);
+    return std::array<double, 2>{m, std::max(1.0, std::sqrt(v))};
+  };
+  const auto [ma, sa] = mean_sd(a);
+  const auto [mb, sb] = mean_sd(b);
+  return std::abs(ma - mb) / std::sqrt(sa * sa / double(a.size()) + sb * sb / double(b.size()));
+}
+
+// Issue 16's guard of the implicit aggregates and of the automatic coupling interval: the
+// defaults (free flights, islands, interval auto = 9 fluid steps) against the plain single-rate
+// step with one drag refresh per fluid step, on the bench scene over 0.06 s, five seeds each,
+// at the quick decks' stiffness (E*/100) and at the paper's (E* = 6.5 MPa). Per class (singlets,
+// doublets, 3-4, >= 5, wall-attached) Welch's two-sample t of the two sets of seeds stays below
+// 2.31 (two-sided 95 %, 8 degrees of freedom); no island member leaves its bounds; islands are
+// really used.
+TEST(Multirate, IslandsAndIntervalKeepTheAggregateStatistics) {
+  const double t_end = 0.06;
+  const char* names[5] = {"singlets", "doublets", "3-4", ">=5", "wall-attached"};
+  double worst = 0, wall_ref = 0, wall_new = 0;
+  for (const double E : {6.5e4, 6.5e6}) {
+    std::vector<AggregateStats> ref, def;
+    for (int seed = 1; seed <= 5; ++seed) {
+      ref.push_back(aggregate_run(Mode::kSingle, seed, t_end, E));
+      def.push_back(aggregate_run(Mode::kDefault, seed, t_end, E));
+    }
+    omp_set_num_threads(2);
+    long rejects = 0;
+    double share = 0, w_ref = 0, w_new = 0;
+    for (int k = 0; k < 5; ++k) {
+      rejects += def[k].rejects;
+      share += def[k].island_share;
+      w_ref += ref[k].wall_s, w_new += def[k].wall_s;
+    }
+    for (int c = 0; c < 5; ++c) {
+      const double t = welch_t(ref, def, c);
+      worst = std::max(worst, t);
+      std::string row;
+      for (int k = 0; k < 5; ++k) row += fmt::format(" {:.0f}/{:.0f}", ref[k].v[c], def[k].v[c]);
+      fmt::print("E* {:.3g}: {:>14}: single/default per seed{}; Welch t {:.2f}\n", E, names[c], row,
+                 t);
+      EXPECT_LE(t, 2.31) << names[c] << " at E* = " << E;
+    }
+    EXPECT_EQ(rejects, 0) << "island members beyond their bounds at E* = " << E;
+    EXPECT_GT(share, 0) << "no island step at E* = " << E << ": nothing tested";
+    ASSERT_GT(ref[0].v[1] + ref[0].v[2] + ref[0].v[3], 10) << "too few aggregates at E* = " << E;
+    fmt::print("E* {:.3g}: wall s (5 seeds) single-rate {:.3g}, defaults {:.3g}\n", E, w_ref,
+               w_new);
+    wall_ref += w_ref, wall_new += w_new;
+  }
+  print_validation("islands_interval_aggregate_statistics", worst, wall_new,
+                   fmt::format("single_wall_s={:.4g} seeds=5 t_end={}", wall_ref, t_end));
 }
 
 }  // namespace
