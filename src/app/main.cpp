@@ -109,6 +109,12 @@ int main(int argc, char** argv) {
   bench->add_option("--set", bopt.sets,
                     "KEY=VALUE override of the bench's deck (channel), e.g. "
                     "particles.time_step.multirate=false");
+  bench->add_option("--state", bopt.states,
+                    "channel: a checkpoint of a late state (tools/bench_states.sh makes "
+                    "aggregated.h5 and clogged.h5), restarted with its own deck and timed "
+                    "(repeatable; the state is named by the file's stem)");
+  bench->add_option("--state-steps", bopt.state_steps,
+                    "channel: loop steps of each --state slice (default 200)");
 
   auto* keys = app.add_subcommand("keys", "print the reference of every deck key (Markdown)");
 

@@ -756,6 +756,7 @@ void ParticleModule::results(scene::NamedValues& out) const {
     out.emplace_back("particles_multirate_free_share", all > 0 ? m.free / all : 0.0);
     out.emplace_back("particles_multirate_island_share", all > 0 ? m.island / all : 0.0);
     out.emplace_back("particles_multirate_island_rejects", static_cast<double>(m.island_rejects));
+    out.emplace_back("particles_multirate_island_excess", static_cast<double>(m.island_excess));
   }
   if (probe_) probe_->results(*solver_, out);
   if (injector_) {

@@ -17,9 +17,11 @@
 // −0.48 δ_c and the break at −δ_c) for any motion within the members' displacement bounds, when
 // no member has a wall contact, a fresh onset (its dipole pending) or a driven partner, and when
 // every other listed pair's gap exceeds the member's bound plus the partner's reach (the free
-// particles' test). After the solve every bound is checked again; a member that moved beyond
-// its bound or a contact that left the band is counted (MultirateStats::island_rejects, in
-// series.csv), never silent.
+// particles' test). After the solve every contact is checked again: one below the band, or a pair
+// apart that now overlaps (a contact onset the window did not resolve) is counted
+// (MultirateStats::island_rejects, in run.json), never silent; so is a member that moved beyond
+// its bound without such an overlap (island_excess: the bound is an estimate for a member
+// whose partners pull it).
 #define EIGEN_DONT_PARALLELIZE                          // one solve per island, islands in parallel
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 on Eigen's AVX-512 paths
 #include <Eigen/Dense>
@@ -137,8 +139,9 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
   const std::int64_t* first = nl_.first.data();
   const std::int64_t* in_first = nl_.in_first.data();
   const std::int32_t* in_pair = nl_.in_pair.data();
-  long rejects = 0;
+  long rejects = 0, excess = 0;
   Real m2 = 0;
+  auto never = [&](std::int64_t k) { return !mono_ && pc_[static_cast<std::size_t>(k)].m == 0; };
   const int team = island_.size() >= kStepParallelMin ? team_.size : 1;
   for (std::size_t c = 0; c < ni; ++c)
     for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q)
@@ -152,7 +155,7 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>>
         sparse;
     Eigen::LDLT<Eigen::MatrixXd> dense;
-#pragma omp for schedule(dynamic, 4) reduction(+ : rejects) reduction(max : m2)
+#pragma omp for schedule(dynamic, 4) reduction(+ : rejects, excess) reduction(max : m2)
     for (std::size_t c = 0; c < ni; ++c) {
       const std::int64_t q0 = island_first_[c], nc = island_first_[c + 1] - q0;
       const int N = static_cast<int>(nc) * D;
@@ -283,7 +286,8 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
         posr_[i] = PosR{P.x[i], P.y[i], P.z[i], P.r[i]};
         const Real dx = P.x[i] - P.xb[i], dy = P.y[i] - P.yb[i], dz = P.z[i] - P.zb[i];
         m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
-        if (!ok || std::sqrt(disp2) > mr_d_[i]) ++rejects;
+        if (!ok) ++rejects;
+        if (std::sqrt(disp2) > mr_d_[i]) ++excess;
       }
       // Every contact still in the band (checked from each member's first-list pairs and its
       // anchors).
@@ -301,7 +305,7 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
           const auto j = static_cast<std::size_t>(nl_.pj[k]);
           if (hist_[static_cast<std::size_t>(k)].active) {
             if (!band(k)) ++rejects;
-          } else if (mr_cand_[j] == 3) {  // two members apart: still apart
+          } else if (!never(k)) {  // apart (a member or not): still apart
             const V3 s = nl_.shift[nl_.shift_code[k]];
             const V3 dv{P.x[j] + s.x - P.x[i], P.y[j] + s.y - P.y[i], P.z[j] + s.z - P.z[i]};
             if (!(norm(dv) > P.r[i] + P.r[j])) ++rejects;
@@ -309,14 +313,20 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
         }
         for (std::int64_t p = in_first[i]; p < in_first[i + 1]; ++p) {
           const std::int64_t k = in_pair[p];
-          if (hist_[static_cast<std::size_t>(k)].active &&
-              mr_cand_[static_cast<std::size_t>(nl_.pi[k])] != 3 && !band(k))
-            ++rejects;
+          const auto j = static_cast<std::size_t>(nl_.pi[k]);
+          if (hist_[static_cast<std::size_t>(k)].active) {
+            if (mr_cand_[j] != 3 && !band(k)) ++rejects;
+          } else if (mr_cand_[j] != 3 && !never(k)) {  // apart from a non-member: still apart
+            const V3 s = nl_.shift[nl_.shift_code[k]];
+            const V3 dv{P.x[i] + s.x - P.x[j], P.y[i] + s.y - P.y[j], P.z[i] + s.z - P.z[j]};
+            if (!(norm(dv) > P.r[i] + P.r[j])) ++rejects;
+          }
         }
       }
     }
   });
   mr_.island_rejects += rejects;
+  mr_.island_excess += excess;
   maxd2 = std::max(maxd2, m2);
 }
 

@@ -39,6 +39,8 @@ constexpr double kMinFreeShare = 0.125;
 /// Share of the particles that only their displacement since the last build keeps from being
 /// free or in an island above which the window rebuilds first.
 constexpr double kSkinShare = 0.05;
+/// A window with more busy particles than this share is tried again shorter (islands only).
+constexpr double kBusyShare = 0.1;
 /// An island member's net force (its contacts' sum included) at most this share of its
 /// contacts' pull-off force F_c: an aggregate in quasi-static balance with the flow (the drag on
 /// a member is ~10⁻³ F_c in the paper's cases), not one being pulled apart.
@@ -368,7 +370,17 @@ void DemSolver::sync_free(Real Ts, bool whole, Real& maxd2) {
 long DemSolver::multirate_window(long L) {
   const auto t0 = Clock::now();
   const Real dt = cfg_.dt;
-  const bool ok = classify_window(static_cast<Real>(L) * dt);
+  bool ok = classify_window(static_cast<Real>(L) * dt);
+  // With islands, a window that many particles spend busy (an impact on a large island makes
+  // all of it busy for the few contact periods the new contact needs) or that declines is tried
+  // again an eighth as long: the island is back after the contact has settled, not after the
+  // whole window.
+  if (islands_usable() && L >= 16 &&
+      (ok ? static_cast<double>(busy_.size()) > kBusyShare * static_cast<double>(p_.size())
+          : !skin_limited_)) {
+    L = std::max<long>(2, L / 8);
+    ok = classify_window(static_cast<Real>(L) * dt);
+  }
   times_.multirate += seconds(t0, Clock::now());
   if (!ok && skin_limited_) {
     skin_limited_ = false;

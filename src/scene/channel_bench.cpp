@@ -25,6 +25,8 @@
 #include <system_error>
 
 #include "lbdem/dem/particle_module.hpp"
+#include "lbdem/io/checkpoint.hpp"
+#include "lbdem/io/state.hpp"
 #include "lbdem/scene/deck.hpp"
 #include "lbdem/scene/registry.hpp"
 #include "lbdem/scene/simulation.hpp"
@@ -192,11 +194,13 @@ TimedModule* wrap(std::unique_ptr<Module>& slot) {
 
 struct Case {
   std::string scene;
-  std::string (*deck)(long);
-  long steps;           ///< loop (fluid) steps in the timed slice
-  double full_s;        ///< simulated time of the paper's full case
-  double series_every;  ///< s, the paper decks' series.csv interval (inputs/paper)
-  long frames;          ///< VTK frames over the full case (inputs/paper)
+  std::string (*deck)(long) = nullptr;
+  long steps;                        ///< fluid steps in the timed slice (a state: loop steps)
+  double full_s;                     ///< simulated time of the paper's full case
+  double series_every;               ///< s, the paper decks' series.csv interval (inputs/paper)
+  long frames;                       ///< VTK frames over the full case (inputs/paper)
+  std::string state = "early";       ///< early (the bench's own start), or a checkpoint's stem
+  std::filesystem::path checkpoint;  ///< a late state: restarted from here with its deck
 };
 
 /// The DEM team policy of this run (DemSolver: LBDEM_DEM_TEAM=all | one, else adaptive).
@@ -213,8 +217,17 @@ struct Parts {
 
 void run_case(const Case& c, int threads, const BenchOptions& o) {
   omp_set_num_threads(threads);
-  const Deck deck =
-      Deck::from_string(c.deck(c.steps), full_schema(), o.sets, "bench_channel_" + c.scene);
+  io::State ck;
+  std::vector<std::string> sets = o.sets;
+  std::string text;
+  if (!c.checkpoint.empty()) {
+    ck = io::read_checkpoint(c.checkpoint);
+    text = ck.string("meta/deck_resolved");
+    sets.push_back("output.vtk=false");
+  } else {
+    text = c.deck(c.steps);
+  }
+  const Deck deck = Deck::from_string(text, full_schema(), sets, "bench_channel_" + c.scene);
   const auto ts = Clock::now();
   Scene s = build_scene(deck);
   TimedModule* tp = wrap(s.particles);
@@ -222,6 +235,15 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   TimedModule* tf = wrap(s.fluid);
   TimedModule* ta = wrap(s.analysis);
   s.initialize();
+  if (!c.checkpoint.empty()) {
+    // The restart's order (simulation.cpp): fluid and particles, then coupling, then analysis.
+    for (TimedModule* m : {tf, tp, tc, ta})
+      if (m) m->inner().load(ck);
+    s.steps = c.steps;
+  } else if (s.fluid) {
+    // The slice is c.steps fluid steps of simulated time, whatever the coupling interval.
+    s.steps = std::max<long>(1, std::lround(double(c.steps) * s.fluid->dt() / s.dt));
+  }
   const double setup = since(ts);
   auto& pm = dynamic_cast<dem::ParticleModule&>(tp->inner());
   const dem::DemPhaseTimes d0 = pm.solver().phase_times();
@@ -229,6 +251,7 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   const long n0 = static_cast<long>(pm.solver().particles().size());
   const double t_sim0 = pm.solver().time();
   const auto t0 = Clock::now();
+  const long interval = s.fluid ? std::lround(s.dt / s.fluid->dt()) : 1;
   for (long k = 0; k < s.steps; ++k) s.step();
   const double wall = since(t0);
   const dem::DemPhaseTimes d1 = pm.solver().phase_times();
@@ -278,8 +301,10 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   auto share = [&](double x) { return p.total > 0 ? x / p.total : 0.0; };
   if (o.json)
     fmt::print(
-        "{{\"bench\": \"channel\", \"scene\": \"{}\", \"n\": {}, \"n_start\": {}, \"threads\": {}, "
-        "\"team\": {}, \"fluid_steps\": {}, \"substeps\": {}, \"dem_steps\": {}, \"dt_dem\": "
+        "{{\"bench\": \"channel\", \"scene\": \"{}\", \"state\": \"{}\", \"n\": {}, \"n_start\": "
+        "{}, \"threads\": {}, "
+        "\"team\": {}, \"fluid_steps\": {}, \"interval\": {}, \"substeps\": {}, \"dem_steps\": {}, "
+        "\"dt_dem\": "
         "{:.6g}, \"slice_sim_s\": {:.6g}, \"wall_s\": {:.6g}, \"setup_wall_s\": {:.6g}, "
         "\"us_per_dem_step\": {:.6g}, \"sim_s_per_wall_s\": {:.6g}, \"full_case_sim_s\": {}, "
         "\"full_case_wall_s\": {:.6g}, \"fluid_share\": {:.4f}, \"neighbors_share\": {:.4f}, "
@@ -287,17 +312,17 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
         "\"analysis_share\": {:.4f}, \"output_share\": {:.4f}, \"other_share\": {:.4f}, "
         "\"frozen\": {}, \"dem_team\": \"{}\", \"multirate_free_fraction\": {:.4f}, "
         "\"multirate_windows\": {}, \"multirate_early\": {}}}\n",
-        c.scene, n, n0, threads, d1.team, s.steps, s.n_sub, dem_steps, pm.solver().dt(), slice,
-        wall, setup, us_step, rate, c.full_s, full, share(p.fluid), share(p.neighbors),
-        share(p.contacts), share(p.coupling), share(p.integration), share(p.analysis),
-        share(p.output), share(other), pm.solver().stats().frozen, team_policy(), free_share,
-        mr1.windows - mr0.windows, mr1.early - mr0.early);
+        c.scene, c.state, n, n0, threads, d1.team, s.steps * interval, interval, s.n_sub, dem_steps,
+        pm.solver().dt(), slice, wall, setup, us_step, rate, c.full_s, full, share(p.fluid),
+        share(p.neighbors), share(p.contacts), share(p.coupling), share(p.integration),
+        share(p.analysis), share(p.output), share(other), pm.solver().stats().frozen, team_policy(),
+        free_share, mr1.windows - mr0.windows, mr1.early - mr0.early);
   else
     fmt::print(
-        "{:>9} {:>6} {:>7} {:>8} {:>9.3g} {:>8.2f} {:>10.4g} {:>12.4g} {:>11} "
+        "{:>9} {:>10} {:>6} {:>7} {:>8} {:>9.3g} {:>8.2f} {:>10.4g} {:>12.4g} {:>11} "
         "{:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% {:>5.0f}% "
         "{:>5.0f}%\n",
-        c.scene, n, threads, dem_steps, slice, wall, us_step, rate,
+        c.scene, c.state, n, threads, dem_steps, slice, wall, us_step, rate,
         fmt::format("{:.1f} min", full / 60), 100 * share(p.fluid), 100 * share(p.neighbors),
         100 * share(p.contacts), 100 * share(p.coupling), 100 * share(p.integration),
         100 * share(p.analysis), 100 * share(p.output), 100 * share(other), 100 * free_share);
@@ -317,15 +342,39 @@ int run_channel_bench(const BenchOptions& o) {
   // Slices: 2D 2000 fluid steps (5 ms, 62 000 DEM steps), 3D 20 fluid steps (0.1 ms, 1240 DEM
   // steps); --quick: 200 and 3. The paper decks write series.csv every 0.00428567 s and 100
   // frames over the run (inputs/paper/2d_A4.toml, 3d_D1.toml).
-  const std::vector<Case> cases = {
-      {"channel2d", channel2d_deck, o.quick ? 200L : 2000L, 9.94274, 0.00428567, 100},
-      {"pipe3d", pipe3d_deck, o.quick ? 3L : 20L, 4.28567, 0.00428567, 100}};
+  std::vector<Case> cases;
+  if (o.states.empty()) {
+    cases = {{"channel2d", channel2d_deck, o.quick ? 200L : 2000L, 9.94274, 0.00428567, 100},
+             {"pipe3d", pipe3d_deck, o.quick ? 3L : 20L, 4.28567, 0.00428567, 100}};
+  } else {
+    // Late states: each checkpoint with its own deck (a paper deck: its end time is the full
+    // case, its series and frame cadence the output's), timed over a slice of loop steps.
+    for (const std::string& f : o.states) {
+      const io::State ck = io::read_checkpoint(f);
+      const Deck d = Deck::from_string(ck.string("meta/deck_resolved"), full_schema(), o.sets, f);
+      if (const std::string why = restart_mismatch(d, f); !why.empty())
+        throw std::runtime_error("bench channel --state " + f + ": " + why +
+                                 " (make the states with this binary: tools/bench_states.sh)");
+      Case c;
+      c.scene = d.integer("simulation.dimension") == 2 ? "channel2d" : "pipe3d";
+      c.steps = o.state_steps > 0 ? o.state_steps : 200;
+      // The paper's full case (the early state's): the checkpoint's deck ends at the state.
+      c.full_s = d.integer("simulation.dimension") == 2 ? 9.94274 : 4.28567;
+      c.series_every =
+          d.has_value("output.series_every") ? d.real("output.series_every") : c.full_s / 100;
+      c.frames = d.has_value("output.frames") ? d.integer("output.frames") : 10;
+      c.state = std::filesystem::path(f).stem().string();
+      c.checkpoint = f;
+      cases.push_back(c);
+    }
+  }
   if (!o.json)
     fmt::print(
-        "{:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>10} {:>12} {:>11} {:>6} {:>6} {:>6} {:>6} "
-        "{:>6} {:>6} {:>6} {:>6} {:>6}\n",
-        "scene", "n", "threads", "dem_st", "slice_s", "wall_s", "us/dem_st", "sim_s/wall_s",
-        "full_case", "fluid", "neigh", "cont", "coupl", "integ", "anal", "output", "other", "free");
+        "{:>9} {:>10} {:>6} {:>7} {:>8} {:>9} {:>8} {:>10} {:>12} {:>11} {:>6} {:>6} {:>6} "
+        "{:>6} {:>6} {:>6} {:>6} {:>6} {:>6}\n",
+        "scene", "state", "n", "threads", "dem_st", "slice_s", "wall_s", "us/dem_st",
+        "sim_s/wall_s", "full_case", "fluid", "neigh", "cont", "coupl", "integ", "anal", "output",
+        "other", "free");
   for (const Case& c : cases)
     for (int th : o.threads) run_case(c, th, o);
   return 0;

@@ -184,11 +184,13 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
   std::string list;
   for (std::size_t i = 0; i < diff.size() && i < 12; ++i) list += "\n" + diff[i];
   if (diff.size() > 12) list += fmt::format("\n  ... and {} more", diff.size() - 12);
-  throw io::StateError(where + " was written by another deck (" +
-                       (s.has("meta/deck_source") ? s.string("meta/deck_source") : "?") +
-                       "): a restart may change only simulation.end_time, simulation.steps, "
-                       "particles.time_step.multirate and the [output] table; these differ:" +
-                       list);
+  throw io::StateError(
+      where + " was written by another deck (" +
+      (s.has("meta/deck_source") ? s.string("meta/deck_source") : "?") +
+      "): a restart may change only simulation.end_time, simulation.steps, "
+      "particles.time_step.multirate, particles.time_step.implicit_aggregates and the [output] "
+      "table; these differ:" +
+      list);
 }
 
 long checkpoint_step(const io::State& s) {

@@ -112,7 +112,9 @@ struct MultirateStats {
   double busy = 0;          ///< particle-steps at the contact step inside windows
   double free = 0;          ///< particle-steps replaced by free flights
   double island = 0;        ///< particle-steps replaced by implicit aggregate steps
-  long island_rejects = 0;  ///< island members that left their bound or band (should stay 0)
+  long island_rejects = 0;  ///< island solves that failed, contacts that left the band, pairs
+                            ///< apart that overlap after an island step (should stay 0)
+  long island_excess = 0;   ///< island members that moved beyond their bound (no overlap)
 };
 
 /// Statistics for series.csv and the checks (all deterministic: serial sums).

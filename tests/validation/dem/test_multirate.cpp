@@ -413,3 +413,42 @@ TEST(Multirate, IslandsAndIntervalKeepTheAggregateStatistics) {
 }
 
 }  // namespace
+
+namespace {
+
+/// Positions and velocities by id after the bench scene at the paper's stiffness with the
+/// defaults (islands, interval auto) on `threads` threads.
+std::vector<double> default_state(int threads, double t_end, double& island_share) {
+  omp_set_num_threads(threads);
+  std::string deck = channel_deck(
+      8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n", {}, 6.5e6);
+  deck.replace(deck.find("steps = 1\n"), 10, "");
+  Run r = make(deck, {fmt::format("simulation.end_time={:.17g}", t_end), "simulation.seed=2"});
+  r.solver().set_adaptive_team(false);
+  for (long k = 0; k < r.s.steps; ++k) r.s.step();
+  const auto& p = r.solver().particles();
+  std::vector<double> out(6 * p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto b = 6 * static_cast<std::size_t>(p.id[i]);
+    out[b] = p.x[i], out[b + 1] = p.y[i], out[b + 2] = p.z[i];
+    out[b + 3] = p.vx[i], out[b + 4] = p.vy[i], out[b + 5] = p.vz[i];
+  }
+  const auto& m = r.solver().multirate_stats();
+  island_share = m.island / (m.busy + m.free + m.island);
+  return out;
+}
+
+}  // namespace
+
+TEST(Multirate, IslandsGiveTheSameBitsOnOneAndTwoThreads) {
+  double s1 = 0, s2 = 0;
+  const auto a = default_state(1, 0.03, s1), b = default_state(2, 0.03, s2);
+  omp_set_num_threads(2);
+  ASSERT_EQ(a.size(), b.size());
+  long differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  EXPECT_EQ(differ, 0) << "1 and 2 threads differ";
+  EXPECT_GT(s1, 0.05) << "few island steps: nothing tested";
+  fmt::print("islands, 1 vs 2 threads: {} values differ of {}; island share {:.3f}\n", differ,
+             a.size(), s1);
+}

@@ -18,6 +18,14 @@ const Case kPaper2d{"paper/quick/2d_A4.toml",
                     {"particles.init.mode=\"random\"", "particles.init.solid_fraction=0.1",
                      "analysis.start=0", "analysis.every=5e-6", "particles.neighbor.skin=2e-7",
                      "output.series_every=2.5e-5", "output.every=2.5e-4"}};
+/// The same at the paper's stiffness and a dense fill: contacts form within the run and the
+/// implicit aggregates (islands) and the coupling interval (auto: 9 fluid steps) are used.
+Case paper2d_islands() {
+  Case c = kPaper2d;
+  c.sets.insert(c.sets.end(),
+                {"particles.init.solid_fraction=0.3", "particles.effective_modulus=6.5e6"});
+  return c;
+}
 /// The two-way pipe, short, with random particle velocities.
 const Case kPipe{"pipe_twoway_3d.toml",
                  {"geometry.length=2.5e-4", "coupling.initial_velocity=deck",
@@ -73,6 +81,12 @@ TEST(RestartStop, PaperChannelWithAnalysisEveryFileBitwise) {
   // frames every 100 steps (2.5e-4 s / 2.5e-6 s), stopped at 150: the forced frame's profile
   // rows are in the stopped run's fluid_profile.csv, and not in the uninterrupted one's
   check_case(kPaper2d, 300, 150, "paper2d", true);
+}
+
+TEST(RestartStop, PaperChannelWithIslandsEveryFileBitwise) {
+  // 300 loop steps of 9 fluid steps; 140 contacts at the end, 3 % of the particle-steps in
+  // island steps (run.json of the uninterrupted run)
+  check_case(paper2d_islands(), 300, 150, "paper2d_islands", true);
 }
 
 TEST(RestartStop, TwoWayPipeEveryFileBitwise) {
