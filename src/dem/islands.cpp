@@ -29,6 +29,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "lbdem/analysis/kernels/union_find.hpp"
@@ -40,8 +42,63 @@ namespace lbdem::dem {
 namespace {
 using detail::Clock;
 using detail::seconds;
+using SparseLdlt = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower>;
+
+/// The sparse LDLT's symbolic analysis (AMD ordering, elimination tree) of the islands' matrix
+/// patterns, kept per thread: an aggregate keeps its contacts for thousands of windows, so its
+/// pattern repeats and only the numeric factorisation is redone. The analysis is a function of
+/// the pattern alone, so a hit gives the bits of a fresh analysis (any thread, any history).
+class SymbolicCache {
+ public:
+  SparseLdlt& solver(const Eigen::SparseMatrix<double>& A) {
+    const Eigen::Index n = A.cols(), nnz = A.nonZeros();
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    std::uint64_t h = 1469598103934665603ull ^ static_cast<std::uint64_t>(n);
+    auto mix = [&](std::uint64_t v) { h = (h ^ v) * 1099511628211ull; };
+    for (Eigen::Index c = 0; c <= n; ++c) mix(static_cast<std::uint64_t>(outer[c]));
+    for (Eigen::Index k = 0; k < nnz; ++k) mix(static_cast<std::uint64_t>(inner[k]));
+    for (Entry& e : entries_)
+      if (e.hash == h && e.outer.size() == std::size_t(n + 1) &&
+          e.inner.size() == std::size_t(nnz) && std::equal(e.outer.begin(), e.outer.end(), outer) &&
+          std::equal(e.inner.begin(), e.inner.end(), inner)) {
+        e.used = ++clock_;
+        return *e.ldlt;
+      }
+    if (entries_.size() >= kMax) {  // drop the least recently used
+      auto old = std::min_element(entries_.begin(), entries_.end(),
+                                  [](const Entry& a, const Entry& b) { return a.used < b.used; });
+      entries_.erase(old);
+    }
+    Entry e;
+    e.hash = h;
+    e.outer.assign(outer, outer + n + 1);
+    e.inner.assign(inner, inner + nnz);
+    e.ldlt = std::make_unique<SparseLdlt>();
+    e.ldlt->analyzePattern(A);
+    e.used = ++clock_;
+    entries_.push_back(std::move(e));
+    return *entries_.back().ldlt;
+  }
+
+ private:
+  static constexpr std::size_t kMax = 64;
+  struct Entry {
+    std::uint64_t hash = 0, used = 0;
+    std::vector<int> outer, inner;
+    std::unique_ptr<SparseLdlt> ldlt;
+  };
+  std::vector<Entry> entries_;
+  std::uint64_t clock_ = 0;
+};
+
+SymbolicCache& symbolic_cache() {
+  static thread_local SymbolicCache c;
+  return c;
+}
+
 /// Islands up to this many unknowns are solved dense (LDLT), larger ones sparse.
-constexpr int kDenseMax = 48;
+constexpr int kDenseMax = 24;
 }  // namespace
 
 /// δ/δ_c at s³ = 0.55 on the JKR stable branch (δ/δ_c = 6^{1/3}(2s⁴ − 4s/3)): the lowest overlap an
@@ -152,8 +209,7 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
     Eigen::VectorXd b, v;
     std::vector<Eigen::Triplet<double>> trip;
     Eigen::SparseMatrix<double> As;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>>
-        sparse;
+    SymbolicCache& cache = symbolic_cache();
     Eigen::LDLT<Eigen::MatrixXd> dense;
 #pragma omp for schedule(dynamic, 4) reduction(+ : rejects, excess) reduction(max : m2)
     for (std::size_t c = 0; c < ni; ++c) {
@@ -245,7 +301,8 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
       } else {
         As.resize(N, N);
         As.setFromTriplets(trip.begin(), trip.end());
-        sparse.compute(As);
+        SparseLdlt& sparse = cache.solver(As);
+        sparse.factorize(As);
         ok = sparse.info() == Eigen::Success;
         if (ok) v = sparse.solve(b);
       }

@@ -51,6 +51,7 @@ void DemSolver::advance(long m) {
   if (m <= 0) return;
   step();  // the first sub-step: plain (the hook evaluates this loop step's fields here)
   long left = m - 1;
+  mr_cap_ = left;  // the window's length; shortened by a busy window, doubled back after
   while (left > 0) {
     const std::size_t n = p_.size();
     // A window needs the arrays of the last evaluation for the whole window: no hook call, no
@@ -63,7 +64,7 @@ void DemSolver::advance(long m) {
       --left;
       continue;
     }
-    left -= multirate_window(left);
+    left -= multirate_window(std::min(left, mr_cap_));
   }
 }
 
@@ -375,11 +376,17 @@ long DemSolver::multirate_window(long L) {
   // all of it busy for the few contact periods the new contact needs) or that declines is tried
   // again an eighth as long: the island is back after the contact has settled, not after the
   // whole window.
-  if (islands_usable() && L >= 16 &&
-      (ok ? static_cast<double>(busy_.size()) > kBusyShare * static_cast<double>(p_.size())
-          : !skin_limited_)) {
+  // The shorter length holds for the next windows of this loop step and doubles after each
+  // window that was not busy, back to the whole loop step.
+  const bool heavy =
+      ok ? static_cast<double>(busy_.size()) > kBusyShare * static_cast<double>(p_.size())
+         : !skin_limited_;
+  if (islands_usable() && L >= 64 && heavy) {
     L = std::max<long>(2, L / 8);
+    mr_cap_ = L;
     ok = classify_window(static_cast<Real>(L) * dt);
+  } else if (!heavy && mr_cap_ < std::numeric_limits<long>::max() / 2) {
+    mr_cap_ *= 2;
   }
   times_.multirate += seconds(t0, Clock::now());
   if (!ok && skin_limited_) {

@@ -260,6 +260,7 @@ class DemSolver {
   // --- implicit aggregates (islands.cpp)
   bool islands_ = false;
   bool skin_limited_ = false;  ///< the last classification asked for a rebuild first
+  long mr_cap_ = 0;            ///< longest window for the rest of this advance()
   bool islands_usable() const;
   /// Islands of the window from the candidates (mr_cand_ 4 → 3 member, 0 busy); returns members.
   long form_islands(Real T);
