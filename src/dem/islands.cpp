@@ -222,7 +222,9 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
         trip.clear();
       }
       b.setZero(N);
+      // The lower triangle only: both LDLT factorisations read nothing else.
       auto add = [&](int r, int col, double val) {
+        if (r < col) return;
         if (use_dense)
           A(r, col) += val;
         else
