@@ -79,6 +79,7 @@ class AnalysisModule final : public scene::Module {
   void connect(const std::vector<scene::Module*>& all) override;
   void initialize() override;
   double dt() const override { return c_.every > 0 ? c_.every : dt_loop_; }
+  void set_loop_dt(double dt_s) override { loop_dt_given_ = dt_s; }
   void set_dt(double) override {}
   void step() override {
     ++step_;
@@ -147,6 +148,10 @@ class AnalysisModule final : public scene::Module {
 #endif
   bool two_way_ = false;  ///< the fluid has exchange fields (ε-weighted profile column)
   double dt_loop_ = 0;
+  double loop_dt_given_ = 0;  ///< the scene's loop step (set_loop_dt), 0 until told
+  double loop_dt() const {
+    return loop_dt_given_ > 0 ? loop_dt_given_ : fluid_module_ ? fluid_module_->dt() : pm_->dt();
+  }
   std::filesystem::path out_dir_;
   CrossingCounter counter_;
   ProfileBins pbins_;
@@ -259,7 +264,7 @@ bool AnalysisModule::fluid_present() const {
 }
 
 void AnalysisModule::initialize() {
-  dt_loop_ = fluid_module_ ? fluid_module_->dt() : pm_->dt();
+  dt_loop_ = loop_dt();
   // An interval at or below the loop step is every loop step (report() says so); kept as an
   // interval it would not move the next analysis time (1e-20 s against t ~ 1 s).
   if (c_.every <= dt_loop_) c_.every = 0;
@@ -551,7 +556,7 @@ void AnalysisModule::report(Report& r) const {
   r.add("analysis width W", W_, "m", geom_.shape == scene::Shape::kPipe ? "2R" : "height");
   r.add("analysis length L/W", L_ / W_, "-");
   r.add("analysis planes", double(planes_.size()), "-");
-  const double loop_dt = fluid_module_ ? fluid_module_->dt() : pm_ ? pm_->dt() : 0.0;
+  const double loop_dt = pm_ || fluid_module_ ? this->loop_dt() : 0.0;
   const bool every_step = c_.every <= loop_dt;
   r.add("analysis interval", every_step ? loop_dt : c_.every, "s",
         every_step ? "every loop step" : "analysis.every");

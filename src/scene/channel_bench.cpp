@@ -156,6 +156,8 @@ class TimedModule final : public Module {
   void initialize() override { m_->initialize(); }
   double dt() const override { return m_->dt(); }
   void set_dt(double dt_s) override { m_->set_dt(dt_s); }
+  long loop_interval() const override { return m_->loop_interval(); }
+  void set_loop_dt(double dt_s) override { m_->set_loop_dt(dt_s); }
   void step() override {
     const auto t0 = Clock::now();
     m_->step();

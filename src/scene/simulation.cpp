@@ -91,6 +91,7 @@ Scene build_scene(const Deck& deck) {
   } else {
     s.dt = s.particles->dt();
   }
+  for (Module* m : all) m->set_loop_dt(s.dt);
   // Two ways to say one thing: both in the deck is a conflict; a --set of one replaces the other.
   const auto [has_end, has_steps] = deck.either("simulation.end_time", "simulation.steps");
   const auto [has_every, has_frames] = deck.either("output.every", "output.frames");

@@ -44,6 +44,9 @@ class Module {
   /// Fluid steps per loop step this module asks for (the coupling over a frozen fluid: its
   /// drag refresh interval); 1 for the others.
   virtual long loop_interval() const { return 1; }
+  /// The scene's loop step (s), told once by build_scene after it is chosen: a module that
+  /// schedules by loop steps (the analysis) must not assume it is its own or the fluid's step.
+  virtual void set_loop_dt(double /*dt_s*/) {}
   /// Use this step instead (sub-cycling: never larger than dt()).
   virtual void set_dt(double dt_s) = 0;
   /// Advance by one step.

@@ -18,10 +18,13 @@
 //     seed; asserted so.
 #include <gtest/gtest.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -451,4 +454,36 @@ TEST(Multirate, IslandsGiveTheSameBitsOnOneAndTwoThreads) {
   EXPECT_GT(s1, 0.05) << "few island steps: nothing tested";
   fmt::print("islands, 1 vs 2 threads: {} values differ of {}; island share {:.3f}\n", differ,
              a.size(), s1);
+}
+
+// The analysis samples on the scene's clock when a loop step spans several fluid steps
+// (coupling.interval): found by tools/island_guard.py, where it took 1/9 of the time for the
+// real one and collected nothing before t = 9 × analysis.start.
+TEST(Multirate, AnalysisOnTheSceneClockWithACouplingInterval) {
+  for (const char* interval : {"\"1\"", "\"auto\""}) {
+    std::string deck =
+        channel_deck(8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n");
+    deck.replace(deck.find("steps = 1\n"), 10, "");
+    deck += "[analysis]\nplanes = [2.0, 4.0, 6.0]\nstart = 0.001\nevery = 1e-4\n";
+    ::Run r =
+        make(deck, {"simulation.end_time=0.003", fmt::format("coupling.interval={}", interval)});
+    const auto dir = std::filesystem::temp_directory_path() /
+                     fmt::format("lbdem_mr_analysis_{}_{}", ::getpid(), interval[1]);
+    std::filesystem::create_directories(dir);
+    r.s.analysis->set_output_dir(dir);
+    for (long k = 0; k < r.s.steps; ++k) r.s.step();
+    r.s.analysis->finish();
+    std::ifstream f(dir / "aggregates.csv");
+    std::string line, last;
+    long rows = 0;
+    std::getline(f, line);  // header
+    while (std::getline(f, line))
+      if (!line.empty()) last = line, ++rows;
+    std::filesystem::remove_all(dir);
+    const double t_last = std::stod(last.substr(0, last.find(',')));
+    const double t_end = double(r.s.steps) * r.s.dt;
+    // aggregates.csv: a row every 1e-4 s from t = 0 to the end (31), the last at the end
+    EXPECT_NEAR(t_last, t_end, r.s.dt) << "interval " << interval;
+    EXPECT_NEAR(double(rows), t_end / 1e-4 + 1, 1.0) << "interval " << interval;
+  }
 }
