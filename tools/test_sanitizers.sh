@@ -24,10 +24,11 @@ unit_targets=(lbdem make_sample_run
   test_analysis_kernels test_analysis_module)
 # Validation under the sanitizers: the restart tests (checkpoint write/read, SIGTERM path), the
 # coupling's conservation and one-way/two-way cases, the DEM's two-body and contact-event cases:
-# 43 tests, 3 min on 2 cores (README, "Fuzzing and sanitizers"), chosen to fit CI's budget.
+# about 3 min on 2 cores (README, "Fuzzing and sanitizers"), chosen to fit CI's budget.
+# Plus the implicit aggregates' solver-level guards and their 1-vs-2-thread bits (issue 16).
 validation_targets=(test_restart test_restart_signal test_coupling_conservation test_one_way
-  test_two_way test_dem_two_body test_dem_contact_events)
-validation_regex='^(Restart|RestartSignal|CouplingConservation|CouplingOneWay|CouplingTwoWayEps|TwoWayValidation|DemValidation|ContactEvents)\.'
+  test_two_way test_dem_two_body test_dem_contact_events test_dem_islands test_dem_multirate)
+validation_regex='^(Restart|RestartSignal|CouplingConservation|CouplingOneWay|CouplingTwoWayEps|TwoWayValidation|DemValidation|ContactEvents|Islands)\.|^Multirate\.IslandsGive'
 
 start=$(date +%s)
 "$root/tools/build.sh" asan "${unit_targets[@]}" "${validation_targets[@]}"
