@@ -292,7 +292,7 @@ class CouplingModule final : public scene::Module {
   static constexpr double kIntervalDisplacement = 0.02;
   long long interval_given_ = 0;  ///< 0: auto
   long interval_ = 1;
-  double interval_umax_ = 0;  ///< m/s, the flow speed auto used (0: none known)
+  double u_max_ = 0;  ///< m/s, the analytic flow's speed at the section's centre (0: none)
   std::string interval_where_;
   bool frozen_fluid() const {
     return !c_.two_way && (c_.fluid_field == "analytic" || c_.fluid_field == "steady");
@@ -364,7 +364,7 @@ void CouplingModule::choose_interval() {
   const double xi[3] = {0.5 * g.n[0], 0.5 * g.n[1], g.dim == 3 ? 0.5 * g.n[2] : 0.5};
   double u[3] = {0, 0, 0};
   const double ulat = port_->analytic_velocity(xi, u) ? std::abs(u[0]) : 0.0;
-  interval_umax_ = ulat * dx_ / dt_;
+  u_max_ = ulat * dx_ / dt_;
   if (!frozen_fluid()) {
     if (interval_given_ > 1)
       throw DeckError("coupling.interval", interval_where_,
@@ -1012,19 +1012,13 @@ void CouplingModule::report(Report& r) const {
           interval_given_ > 0
               ? std::string("coupling.interval (the fluid is frozen: the drag is refreshed once "
                             "per loop step)")
-          : interval_umax_ > 0
+          : u_max_ > 0
               ? fmt::format("auto: largest with U_max·interval·Δt ≤ {:g} Δx (U_max = {:.4g} m/s): "
                             "a particle moves ≤ {:.3g} Δx between drag refreshes",
-                            kIntervalDisplacement, interval_umax_,
-                            interval_umax_ * double(interval_) * dt_ / dx_)
+                            kIntervalDisplacement, u_max_, u_max_ * double(interval_) * dt_ / dx_)
               : std::string("auto: no analytic flow speed, 1"));
-  // flow scale: the developed profile at the centre of the section
-  double U = 0;
-  {
-    const double xi[3] = {0.5 * g.n[0], 0.5 * g.n[1], g.dim == 3 ? 0.5 * g.n[2] : 0.5};
-    double u[3];
-    if (port_->analytic_velocity(xi, u)) U = std::abs(u[0]) * dx_ / dt_;
-  }
+  // flow scale: the developed profile at the centre of the section (choose_interval's)
+  const double U = u_max_;
   if (U > 0) {
     const double Lref = geom_.shape == scene::Shape::kPipe ? 2 * geom_.radius : geom_.height();
     r.add("Stokes number", tau_p * U / Lref, "-", "τp U_max / (H or 2R)");

@@ -861,8 +861,7 @@ DemSolver::PairProbe DemSolver::probe_pair(std::int64_t id_a, std::int64_t id_b)
   for (std::size_t k = 0; k < key_.size(); ++k) {
     if (key_[k] != key) continue;
     const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
-    const V3 s = nl_.shift[nl_.shift_code[k]];
-    V3 d{p_.x[j] + s.x - p_.x[i], p_.y[j] + s.y - p_.y[i], p_.z[j] + s.z - p_.z[i]};
+    V3 d = pair_vector(static_cast<std::int64_t>(k));
     const Real dist = norm(d);
     V3 F = touch_[k] ? pf_[k].F : V3{};    // on the first particle
     if (p_.id[i] != id_a) F = -F, d = -d;  // now: force on a, d from a to b
@@ -883,9 +882,7 @@ Real DemSolver::max_overlap_ratio() const {
   for (std::size_t k = 0; k < hist_.size(); ++k) {
     if (!hist_[k].active) continue;
     const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
-    const V3 s = nl_.shift[nl_.shift_code[k]];
-    const V3 d{p_.x[j] + s.x - p_.x[i], p_.y[j] + s.y - p_.y[i], p_.z[j] + s.z - p_.z[i]};
-    const Real delta = p_.r[i] + p_.r[j] - norm(d);
+    const Real delta = p_.r[i] + p_.r[j] - norm(pair_vector(static_cast<std::int64_t>(k)));
     worst = std::max(worst, delta / std::min(p_.r[i], p_.r[j]));
   }
   return worst;

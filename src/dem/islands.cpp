@@ -116,7 +116,7 @@ bool DemSolver::islands_usable() const {
   return islands_ && c.jkr && !c.tangential && !c.rolling && !c.twisting;
 }
 
-long DemSolver::form_islands(Real /*T*/) {
+long DemSolver::form_islands() {
   // Serial and in slot order: the same islands for any thread count.
   const std::size_t n = p_.size();
   ParticleStore& P = p_;
@@ -143,9 +143,7 @@ long DemSolver::form_islands(Real /*T*/) {
     const auto ri = static_cast<std::size_t>(uf.find(std::int32_t(i))),
                rj = static_cast<std::size_t>(uf.find(std::int32_t(j)));
     if (ri == rj) continue;
-    const V3 s = nl_.shift[nl_.shift_code[static_cast<std::int64_t>(k)]];
-    const V3 d{P.x[j] + s.x - P.x[i], P.y[j] + s.y - P.y[i], P.z[j] + s.z - P.z[i]};
-    const Real gap = norm(d) - (P.r[i] + P.r[j]);
+    const Real gap = norm(pair_vector(static_cast<std::int64_t>(k))) - (P.r[i] + P.r[j]);
     if (!(gap > std::max(mr_d_[i] + mr_reach_[j], mr_d_[j] + mr_reach_[i]))) bad[ri] = bad[rj] = 1;
   }
   // Members grouped by island, islands in the order of their first (smallest) slot.
@@ -198,7 +196,6 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
   const std::int32_t* in_pair = nl_.in_pair.data();
   long rejects = 0, excess = 0;
   Real m2 = 0;
-  auto never = [&](std::int64_t k) { return !mono_ && pc_[static_cast<std::size_t>(k)].m == 0; };
   const int team = island_.size() >= kStepParallelMin ? team_.size : 1;
   for (std::size_t c = 0; c < ni; ++c)
     for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q)
@@ -281,7 +278,6 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
             }
           }
         }
-        (void)lo_ratio;
       };
       for (std::int64_t a = 0; a < nc; ++a) {
         const auto i = static_cast<std::size_t>(island_[static_cast<std::size_t>(q0 + a)]);
@@ -355,19 +351,15 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
         auto band = [&](std::int64_t k) {
           const auto pi = static_cast<std::size_t>(nl_.pi[k]),
                      pj = static_cast<std::size_t>(nl_.pj[k]);
-          const V3 s = nl_.shift[nl_.shift_code[k]];
-          const V3 dv{P.x[pj] + s.x - P.x[pi], P.y[pj] + s.y - P.y[pi], P.z[pj] + s.z - P.z[pi]};
           const PairConst& pc = mono_ ? mono_c_ : pc_[static_cast<std::size_t>(k)];
-          return P.r[pi] + P.r[pj] - norm(dv) >= lo_ratio * pc.jkr.delta_c;
+          return P.r[pi] + P.r[pj] - norm(pair_vector(k)) >= lo_ratio * pc.jkr.delta_c;
         };
         for (std::int64_t k = first[i]; k < first[i + 1]; ++k) {
           const auto j = static_cast<std::size_t>(nl_.pj[k]);
           if (hist_[static_cast<std::size_t>(k)].active) {
             if (!band(k)) ++rejects;
-          } else if (!never(k)) {  // apart (a member or not): still apart
-            const V3 s = nl_.shift[nl_.shift_code[k]];
-            const V3 dv{P.x[j] + s.x - P.x[i], P.y[j] + s.y - P.y[i], P.z[j] + s.z - P.z[i]};
-            if (!(norm(dv) > P.r[i] + P.r[j])) ++rejects;
+          } else if (!pair_fixed(k)) {  // apart (a member or not): still apart
+            if (!(norm(pair_vector(k)) > P.r[i] + P.r[j])) ++rejects;
           }
         }
         for (std::int64_t p = in_first[i]; p < in_first[i + 1]; ++p) {
@@ -375,10 +367,8 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
           const auto j = static_cast<std::size_t>(nl_.pi[k]);
           if (hist_[static_cast<std::size_t>(k)].active) {
             if (mr_cand_[j] != 3 && !band(k)) ++rejects;
-          } else if (mr_cand_[j] != 3 && !never(k)) {  // apart from a non-member: still apart
-            const V3 s = nl_.shift[nl_.shift_code[k]];
-            const V3 dv{P.x[i] + s.x - P.x[j], P.y[i] + s.y - P.y[j], P.z[i] + s.z - P.z[j]};
-            if (!(norm(dv) > P.r[i] + P.r[j])) ++rejects;
+          } else if (mr_cand_[j] != 3 && !pair_fixed(k)) {  // apart from a non-member too
+            if (!(norm(pair_vector(k)) > P.r[i] + P.r[j])) ++rejects;
           }
         }
       }

@@ -87,11 +87,8 @@ bool DemSolver::classify_window(Real T) {
   const int team = n >= kStepParallelMin ? team_.size : 1;
   auto pair_gap = [&](std::int64_t k) {
     const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
-    const V3 s = nl_.shift[nl_.shift_code[k]];
-    const V3 d{P.x[j] + s.x - P.x[i], P.y[j] + s.y - P.y[i], P.z[j] + s.z - P.z[i]};
-    return norm(d) - (P.r[i] + P.r[j]);
+    return norm(pair_vector(k)) - (P.r[i] + P.r[j]);
   };
-  auto never = [&](std::int64_t k) { return !mono_ && pc_[static_cast<std::size_t>(k)].m == 0; };
   long n_free = 0, n_cand = 0, n_skin = 0;
   detail::run_team(team, [&] {
   // 1. Candidates: no contact, a bounded flight that stays inside the skin, the walls and the
@@ -178,7 +175,7 @@ bool DemSolver::classify_window(Real T) {
         const Real d = mr_d_[i];
         auto test = [&](std::int64_t k, std::size_t j) {
           const bool active = hist_[static_cast<std::size_t>(k)].active;
-          if (!active && mr_cand_[j] != 4) return never(k) || pair_gap(k) > d + mr_reach_[j];
+          if (!active && mr_cand_[j] != 4) return pair_fixed(k) || pair_gap(k) > d + mr_reach_[j];
           if (active && !(mr_cand_[j] == 4 || (P.flags[j] & kFrozen))) return false;
           // The pair's relative motion over the window from its relative velocity: the normal
           // part moves the overlap, the tangential one only to second order (|v T|²/dist). A
@@ -188,8 +185,7 @@ bool DemSolver::classify_window(Real T) {
           // contact step).
           const auto ii = static_cast<std::size_t>(nl_.pi[k]),
                      jj = static_cast<std::size_t>(nl_.pj[k]);
-          const V3 sh = nl_.shift[nl_.shift_code[k]];
-          const V3 dx{P.x[jj] + sh.x - P.x[ii], P.y[jj] + sh.y - P.y[ii], P.z[jj] + sh.z - P.z[ii]};
+          const V3 dx = pair_vector(k);
           const Real dist = norm(dx);
           const V3 a{P.vx[ii] - P.vx[jj], P.vy[ii] - P.vy[jj], P.vz[ii] - P.vz[jj]};
           const Real move = norm(a) * T, nmove = std::fabs(dot(a, dx)) / dist * T;
@@ -217,17 +213,17 @@ bool DemSolver::classify_window(Real T) {
       bool ok = true;
       const Real d = mr_d_[i];
       for (std::int64_t k = first[i]; ok && k < first[i + 1]; ++k)
-        ok = never(k) || pair_gap(k) > d + mr_reach_[static_cast<std::size_t>(nl_.pj[k])];
+        ok = pair_fixed(k) || pair_gap(k) > d + mr_reach_[static_cast<std::size_t>(nl_.pj[k])];
       for (std::int64_t q = in_first[i]; ok && q < in_first[i + 1]; ++q) {
         const std::int64_t k = in_pair[q];
-        ok = never(k) || pair_gap(k) > d + mr_reach_[static_cast<std::size_t>(nl_.pi[k])];
+        ok = pair_fixed(k) || pair_gap(k) > d + mr_reach_[static_cast<std::size_t>(nl_.pi[k])];
       }
       // 2 marks "free" (read in pass 3 only as == 2, written for i alone: no race on 1 vs 2
       // decisions of other slots, which read mr_reach_ and mr_d_ only)
       if (ok) mr_cand_[i] = 2, ++n_free;
     }
   });
-  const long n_island = islands && n_cand > 0 ? form_islands(T) : 0;
+  const long n_island = islands && n_cand > 0 ? form_islands() : 0;
   if (!islands) island_first_.assign(1, 0), island_.clear();
   // Many candidates held back by their displacement since the last build: rebuild first
   // (multirate_window takes one plain step that rebuilds, then classifies again).
@@ -280,14 +276,14 @@ bool DemSolver::classify_window(Real T) {
       Real allow = std::numeric_limits<Real>::infinity();
       for (std::int64_t k = first[i]; k < first[i + 1]; ++k) {
         const auto j = static_cast<std::size_t>(nl_.pj[k]);
-        if ((mr_cand_[j] == 2 || mr_cand_[j] == 3) && !never(k) &&
+        if ((mr_cand_[j] == 2 || mr_cand_[j] == 3) && !pair_fixed(k) &&
             !hist_[static_cast<std::size_t>(k)].active)
           allow = std::min(allow, pair_gap(k) - mr_d_[j]);
       }
       for (std::int64_t p = in_first[i]; p < in_first[i + 1]; ++p) {
         const std::int64_t k = in_pair[p];
         const auto j = static_cast<std::size_t>(nl_.pi[k]);
-        if ((mr_cand_[j] == 2 || mr_cand_[j] == 3) && !never(k) &&
+        if ((mr_cand_[j] == 2 || mr_cand_[j] == 3) && !pair_fixed(k) &&
             !hist_[static_cast<std::size_t>(k)].active)
           allow = std::min(allow, pair_gap(k) - mr_d_[j]);
       }

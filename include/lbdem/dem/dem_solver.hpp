@@ -229,6 +229,17 @@ class DemSolver {
 
   void rebuild();
   void compute_forces(bool kick);
+  /// From pair k's first particle to its second: x_j + image shift − x_i (m).
+  V3 pair_vector(std::int64_t k) const {
+    const auto i = static_cast<std::size_t>(nl_.pi[static_cast<std::size_t>(k)]),
+               j = static_cast<std::size_t>(nl_.pj[static_cast<std::size_t>(k)]);
+    const V3 s = nl_.shift[nl_.shift_code[static_cast<std::size_t>(k)]];
+    return V3{p_.x[j] + s.x - p_.x[i], p_.y[j] + s.y - p_.y[i], p_.z[j] + s.z - p_.z[i]};
+  }
+  /// Pair k joins two fixed particles (m* = 0): it never interacts.
+  bool pair_fixed(std::int64_t k) const {
+    return !mono_ && pc_[static_cast<std::size_t>(k)].m == 0;
+  }
   // The sweeps and kicks run over the slots act[0..na) (act == nullptr: all slots 0..na), the
   // particles integrated at the contact step (advance(): the busy ones).
   template <class S, bool kMono>
@@ -263,7 +274,7 @@ class DemSolver {
   long mr_cap_ = 0;            ///< longest window for the rest of this advance()
   bool islands_usable() const;
   /// Islands of the window from the candidates (mr_cand_ 4 → 3 member, 0 busy); returns members.
-  long form_islands(Real T);
+  long form_islands();
   /// One backward Euler step of length Ts for every island; max displacement² since the build.
   void solve_islands(Real Ts, Real& maxd2);
   std::vector<std::int32_t> island_;           ///< member slots grouped by island
