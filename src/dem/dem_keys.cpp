@@ -56,9 +56,18 @@ void declare_keys(scene::Schema& s) {
       .length(2, 3);
 
   s.table("particles.contact", "Contact model slots (physics.md §4.3-4.5).", false);
-  s.string("particles.contact.normal", "normal force: jkr (Marshall's form of JKR) | hertz")
-      .choices({"jkr", "hertz"})
+  s.string("particles.contact.normal",
+           "normal force: jkr (Marshall's form of JKR) | hertz | sjkr (LIGGGHTS's simplified JKR: "
+           "Hertz − k·A while overlapping, no pull-off hysteresis; docs/dem.md)")
+      .choices({"jkr", "hertz", "sjkr"})
       .derived_default("jkr if surface_energy > 0, else hertz");
+  s.real("particles.contact.cohesion_energy_density", "J/m³",
+         "sjkr: k in F = k·A (LIGGGHTS's cohesionEnergyDensity), A the spheres' intersection "
+         "area")
+      .at_least(0)
+      .derived_default(
+          "from surface_energy: the k whose largest pull is JKR's F_c = 3πγR*, "
+          "k = (9γE*²/(2π²R*))^(1/3)");
   s.string("particles.contact.damping", "normal/tangential dashpot: tsuji | none")
       .fallback(std::string("tsuji"))
       .choices({"tsuji", "none"});
@@ -95,6 +104,10 @@ void declare_keys(scene::Schema& s) {
   s.real("particles.walls.surface_energy", "J/m²", "γ particle-wall (per surface)")
       .at_least(0)
       .derived_default("= particles.surface_energy");
+  s.real("particles.walls.cohesion_energy_density", "J/m³",
+         "sjkr: k particle-wall (the walls take the pairs' normal law)")
+      .at_least(0)
+      .derived_default("from walls.surface_energy, as the pairs' (R* = r, the wall's E*)");
   s.boolean("particles.walls.freeze",
             "the paper's freeze wall: a particle that touches a wall stops and stays forever "
             "(still a contact partner)")

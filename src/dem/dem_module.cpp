@@ -64,6 +64,7 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
                                                       : 2 * 6.5e6 * (1 - nu * nu);
   const Real G = youngs_ / (2 * (1 + nu));
   const Real gamma = d.real("particles.surface_energy");
+  surface_energy_ = gamma;
   restitution_ = d.real("particles.restitution");
   std::string normal = d.has_value("particles.contact.normal")
                            ? d.string("particles.contact.normal")
@@ -71,6 +72,17 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   if (normal == "jkr" && gamma <= 0)
     d.fail("particles.contact.normal",
            "jkr needs particles.surface_energy > 0; set it or use normal = \"hertz\"");
+  const bool sjkr = normal == "sjkr";
+  if (sjkr && gamma <= 0 && !d.has_value("particles.contact.cohesion_energy_density"))
+    d.fail("particles.contact.normal",
+           "sjkr needs particles.contact.cohesion_energy_density or particles.surface_energy > 0 "
+           "(mapped to the k of the same largest pull)");
+  for (const char* key :
+       {"particles.contact.cohesion_energy_density", "particles.walls.cohesion_energy_density"})
+    if (!sjkr && d.given(key))
+      d.fail(key, fmt::format("applies to particles.contact.normal = \"sjkr\" only (normal is "
+                              "\"{}\")",
+                              normal));
   ContactChoice& c = cfg_.choice;
   c.jkr = normal == "jkr";
   c.damping = d.string("particles.contact.damping") == "tsuji" && restitution_ < 1;
@@ -85,7 +97,7 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
                                   ? d.real("particles.walls.surface_energy")
                                   : gamma)
                            : 0.0;
-  c.wall_jkr = gamma_w > 0;
+  c.wall_jkr = gamma_w > 0 && !sjkr;  // the walls take the pairs' law: SJKR walls below
   contact::ContactMaterial base;
   // Tsuji's α(e) is defined with the particle mass m = 2m* of an equal-sphere pair: the source
   // (LAMMPS gran_sub_mod_damping.cpp, "multiply sqrt(2) for effective mass convention (as in
@@ -108,8 +120,20 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   cfg_.wall = base;
   cfg_.wall.E = youngs_ / (1 - nu * nu);  // rigid wall
   cfg_.wall.G = G / (2 - nu);
-  cfg_.wall.gamma = gamma_w;
+  cfg_.wall.gamma = c.wall_jkr ? gamma_w : 0.0;
   cfg_.wall.alpha = std::sqrt(2.0) * base.alpha;
+  if (sjkr) {
+    // The cohesion energy density of the same largest pull as JKR's F_c, for the mean pair
+    // (R* = d/4) and against a wall (R* = d/2, the wall's E*), unless given.
+    const Real dia = diameter_;
+    cfg_.pair.k_coh = d.has_value("particles.contact.cohesion_energy_density")
+                          ? d.real("particles.contact.cohesion_energy_density")
+                          : contact::sjkr_k_matching_pulloff(0.25 * dia, cfg_.pair.E, gamma);
+    cfg_.wall.k_coh = !d.boolean("particles.walls.adhesion") ? 0.0
+                      : d.has_value("particles.walls.cohesion_energy_density")
+                          ? d.real("particles.walls.cohesion_energy_density")
+                          : contact::sjkr_k_matching_pulloff(0.5 * dia, cfg_.wall.E, gamma_w);
+  }
   cfg_.freeze_walls = d.boolean("particles.walls.freeze");
   const auto gv = vec3_key(d, "particles.gravity");
   cfg_.gravity = V3{gv[0], gv[1], dim == 3 ? gv[2] : 0.0};
@@ -242,7 +266,9 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   ti.E_pair = cfg_.pair.E;
   ti.E_wall = cfg_.walls.empty() ? 0.0 : cfg_.wall.E;
   ti.gamma_pair = cfg_.pair.gamma;
-  ti.gamma_wall = cfg_.walls.empty() ? 0.0 : gamma_w;
+  ti.gamma_wall = cfg_.walls.empty() ? 0.0 : cfg_.wall.gamma;
+  ti.k_pair = cfg_.pair.k_coh;
+  ti.k_wall = cfg_.walls.empty() ? 0.0 : cfg_.wall.k_coh;
   ti.impact_speed = impact_speed_;
   ts_inputs_ = ti;
   criteria_ = time_step_criteria(ti);
@@ -666,6 +692,21 @@ void ParticleModule::report(Report& r) const {
     r.add("sticking velocity V_s (pair)", contact::jkr_sticking_velocity(k, 0.5 * m, xb), "m/s",
           "no damping, physics.md §4.3");
   }
+  if (cfg_.pair.k_coh > 0) {
+    const Real k = cfg_.pair.k_coh, E = cfg_.pair.E;
+    r.add("SJKR cohesion energy density k", k, "J/m³",
+          "F = F_Hertz − k·A while overlapping, no hysteresis (docs/dem.md)");
+    r.add("SJKR largest pull (pair)", contact::sjkr_max_pull(k, R, E), "N",
+          fmt::format("at δ_m = {:.4g} m; JKR's F_c = 3πγR* = {:.4g} N",
+                      contact::sjkr_peak_overlap(k, R, E), 3 * kPi * surface_energy_ * R));
+    r.add("SJKR zero-load overlap δ_eq", contact::sjkr_equilibrium_overlap(k, R, E), "m");
+  }
+  if (cfg_.wall.k_coh > 0 && !cfg_.walls.empty()) {
+    const Real k = cfg_.wall.k_coh;
+    r.add("SJKR k particle-wall", k, "J/m³");
+    r.add("SJKR largest pull (wall)", contact::sjkr_max_pull(k, 0.5 * diameter_, cfg_.wall.E), "N",
+          "R* = r");
+  }
   if (cfg_.choice.wall_jkr && !cfg_.walls.empty()) {
     const auto k = contact::jkr_constants(0.5 * diameter_, cfg_.wall.E, cfg_.wall.gamma);
     r.add("wall pull-off force F_c", k.F_c, "N", "R* = r");
@@ -686,7 +727,9 @@ void ParticleModule::report(Report& r) const {
                    : "off");
   r.add("Verlet skin", cfg_.skin, "m");
   r.add("walls", static_cast<double>(cfg_.walls.size()), "-",
-        cfg_.freeze_walls ? "freeze" : (cfg_.choice.wall_jkr ? "JKR" : "Hertz"));
+        cfg_.freeze_walls
+            ? "freeze"
+            : (cfg_.choice.wall_jkr ? "JKR" : (cfg_.wall.k_coh > 0 ? "SJKR" : "Hertz")));
   if (injector_) report_inject(r);
   for (const auto& dg : diagnostics_) r.diagnostics.push_back(dg);
 }

@@ -127,12 +127,19 @@ class CollisionProbe : public ValidationProbe {
     out.emplace_back("restitution", e);
     if (ended_) out.emplace_back("contact_time", t_end_ - t_start_);
     if (!jkr) {
-      const Real tc = contact::hertz_collision_time(m_, R_, mat.E, v_before_);
-      out.emplace_back("contact_time_analytic", tc);
-      if (ended_) out.emplace_back("contact_time_error", std::fabs(t_end_ - t_start_ - tc) / tc);
-      const Real e_exp = c.choice.damping ? e_in_ : 1.0;
-      out.emplace_back("restitution_expected", e_exp);
-      out.emplace_back("restitution_error", std::fabs(e - e_exp));
+      // SJKR (k_coh > 0): no closed-form contact time, and the dashpot's e(α) is Hertz's; an
+      // undamped SJKR collision is elastic (no hysteresis: the well gives back what it took).
+      const bool coh = mat.k_coh > 0;
+      if (!coh) {
+        const Real tc = contact::hertz_collision_time(m_, R_, mat.E, v_before_);
+        out.emplace_back("contact_time_analytic", tc);
+        if (ended_) out.emplace_back("contact_time_error", std::fabs(t_end_ - t_start_ - tc) / tc);
+      }
+      if (!coh || !c.choice.damping) {
+        const Real e_exp = c.choice.damping ? e_in_ : 1.0;
+        out.emplace_back("restitution_expected", e_exp);
+        out.emplace_back("restitution_error", std::fabs(e - e_exp));
+      }
       const Real ke = s.stats().kinetic_energy;
       out.emplace_back("energy_error", std::fabs(ke - ke0_) / ke0_);
     } else {
@@ -178,6 +185,21 @@ class PulloffProbe : public ValidationProbe {
   }
   void results(const DemSolver& s, scene::NamedValues& out) const override {
     const auto& m = s.config().pair;
+    if (m.k_coh > 0) {  // SJKR: the largest attraction, and the contact ends at δ = 0
+      const Real F = contact::sjkr_max_pull(m.k_coh, R_, m.E);
+      const Real dm = contact::sjkr_peak_overlap(m.k_coh, R_, m.E);
+      out.emplace_back("pulloff_force", F);
+      out.emplace_back("steps_per_contact", static_cast<double>(active_steps_));
+      out.emplace_back("max_tensile_force", -min_Fn_);
+      out.emplace_back("pulloff_force_error", std::fabs(-min_Fn_ - F) / F);
+      out.emplace_back("critical_overlap", dm);
+      out.emplace_back("broke", broke_ ? 1.0 : 0.0);
+      if (broke_) {
+        out.emplace_back("detachment_overlap", delta_break_);
+        out.emplace_back("detachment_overlap_error", std::fabs(delta_break_) / dm);
+      }
+      return;
+    }
     const auto k = contact::jkr_constants(R_, m.E, m.gamma);
     out.emplace_back("pulloff_force", k.F_c);
     out.emplace_back("steps_per_contact", static_cast<double>(active_steps_));

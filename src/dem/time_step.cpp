@@ -5,6 +5,7 @@
 
 #include "lbdem/dem/contact/kernels/hertz.hpp"
 #include "lbdem/dem/contact/kernels/jkr.hpp"
+#include "lbdem/dem/contact/kernels/sjkr.hpp"
 
 namespace lbdem::dem {
 
@@ -34,6 +35,14 @@ std::vector<TimeStepCriterion> time_step_criteria(const TimeStepInputs& in) {
     if (in.gamma_wall > 0 && in.E_wall > 0)
       T = std::fmin(T, jkr_period(r, in.E_wall, in.gamma_wall, m));
     c.push_back({"JKR oscillation", T, 1.0 / 30.0});
+  }
+  // SJKR: the oscillation in the cohesive well about δ_eq (stiffness πkR*), pair and wall.
+  if (in.k_pair > 0 || (in.k_wall > 0 && in.E_wall > 0)) {
+    Real T = std::numeric_limits<Real>::infinity();
+    if (in.k_pair > 0) T = contact::sjkr_well_period(in.k_pair, 0.5 * r, 0.5 * m);
+    if (in.k_wall > 0 && in.E_wall > 0)
+      T = std::fmin(T, contact::sjkr_well_period(in.k_wall, r, m));
+    c.push_back({"SJKR oscillation", T, 1.0 / 30.0});
   }
   if (in.drag_time > 0) c.push_back({"drag relaxation", in.drag_time, 0.2});
   return c;

@@ -107,7 +107,7 @@ class ParticleModule : public scene::Module {
   DemConfig cfg_;
   InitSpec init_;
   Real diameter_ = 0, polydispersity_ = 0, density_ = 0, youngs_ = 0, poisson_ = 0;
-  Real restitution_ = 1, impact_speed_ = 0, safety_ = 1, dt_auto_ = 0;
+  Real restitution_ = 1, surface_energy_ = 0, impact_speed_ = 0, safety_ = 1, dt_auto_ = 0;
   bool allow_unsafe_ = false, dt_given_ = false, all_frozen_ = false, multirate_ = true,
        islands_ = true;
   std::string dt_source_, auto_source_, vcase_ = "none";

@@ -1,6 +1,6 @@
 // Automatic DEM time step (physics.md §4.7): safety × min(0.2 T_Rayleigh, t_Hertz/30 at the
 // largest expected impact speed, T_JKR/30 (oscillation about the zero-load equilibrium),
-// τ_drag/5 when a drag is present).
+// T_SJKR/30 (the same in the SJKR well), τ_drag/5 when a drag is present).
 #pragma once
 #include <string>
 #include <vector>
@@ -18,12 +18,15 @@ struct TimeStepInputs {
   Real E_wall = 0;        ///< Pa, E* particle-wall (0: no walls)
   Real gamma_pair = 0;    ///< J/m² (0: Hertz)
   Real gamma_wall = 0;    ///< J/m² (0: Hertz or no wall adhesion)
+  Real k_pair = 0;        ///< J/m³, SJKR cohesion energy density particle-particle (0: none)
+  Real k_wall = 0;        ///< J/m³, SJKR particle-wall (0: none)
   Real impact_speed = 0;  ///< m/s
   Real drag_time = 0;     ///< s, 0: no drag
 };
 
 struct TimeStepCriterion {
-  std::string name;   ///< "Rayleigh", "Hertz collision", "JKR oscillation", "drag relaxation"
+  std::string name;   ///< "Rayleigh", "Hertz collision", "JKR oscillation", "SJKR oscillation",
+                      ///< "drag relaxation"
   Real time = 0;      ///< s, the physical time scale
   Real fraction = 0;  ///< the fraction of it that is allowed
   Real bound() const { return time * fraction; }

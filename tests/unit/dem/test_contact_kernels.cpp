@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "lbdem/dem/contact/contact_law.hpp"
 #include "lbdem/dem/walls/walls.hpp"
@@ -252,6 +253,81 @@ TEST(ContactLaw, HertzNoAdhesion) {
   const Real a = std::sqrt(kR * 1e-8);
   EXPECT_NEAR(o.F_ne, 4.0 / 3.0 * kE * a * a * a / kR, 1e-12 * o.F_ne);
   EXPECT_NEAR(o.F_n - o.F_ne, tsuji_eta(mat.alpha, 1e-12, kE, a) * 1e-3, 1e-12 * o.F_n);
+}
+
+// SJKR (LIGGGHTS's cohesion sjkr): the intersection area against the geometry of two spheres,
+// the k of the same largest pull against a numerical maximum of the exact law, and the law's
+// values (no force apart: no hysteresis).
+TEST(SjkrKernel, AreaIsTheIntersectionCircle) {
+  // Two spheres: the intersection plane lies x = (d² + r_i² − r_j²)/(2d) from centre i, and
+  // the circle's radius is a² = r_i² − x².
+  for (const auto& [ri, rj, delta] :
+       {std::tuple{5e-6, 5e-6, 1e-8}, std::tuple{5e-6, 3e-6, 2e-7}, std::tuple{2e-6, 7e-6, 4e-8}}) {
+    const Real d = ri + rj - delta, x = (d * d + ri * ri - rj * rj) / (2 * d);
+    const Real A = kPi * (ri * ri - x * x);
+    EXPECT_NEAR(sjkr_area(delta, ri, rj, ri * rj / (ri + rj)), A, 1e-7 * A) << ri << " " << rj;
+  }
+  // A sphere on a plane: a² = r² − (r − δ)².
+  const Real r = 5e-6, delta = 3e-8;
+  EXPECT_NEAR(sjkr_area(delta, r, 0, r), kPi * (r * r - (r - delta) * (r - delta)),
+              1e-7 * kPi * 2 * r * delta);
+  EXPECT_EQ(sjkr_area(-1e-12, r, r, 0.5 * r), 0.0);
+  EXPECT_EQ(sjkr_area(0.0, r, 0, r), 0.0);
+}
+
+TEST(SjkrKernel, LargestPullIsJkrPulloff) {
+  // φ = 15, 1500, 15000 with the paper's E* (γ = φρU²R*, physics.md §1.4). The mapping uses
+  // A ≈ 2πR*δ; the exact area of two equal spheres, π(2R*δ − δ²/4), lowers the peak by
+  // kπδ_m²/4 to first order (envelope theorem), a relative 3δ_m/(8R*): the numerical maximum
+  // of the exact law must sit there, within 20 %.
+  for (Real gamma : {8.29e-7, 8.29e-5, 8.29e-4}) {
+    const Real k = sjkr_k_matching_pulloff(kR, kE, gamma);
+    const Real F_c = 3 * kPi * gamma * kR, dm = sjkr_peak_overlap(k, kR, kE);
+    EXPECT_NEAR(sjkr_max_pull(k, kR, kE), F_c, 1e-12 * F_c);
+    auto pull = [&](Real d) {  // attraction of the exact law, equal spheres r = 2R*
+      return k * sjkr_area(d, 2 * kR, 2 * kR, kR) - hertz_force(std::sqrt(kR * d), kR, kE);
+    };
+    Real lo = 0.2 * dm, hi = 3 * dm;  // golden-section search of the single peak
+    const Real g = 0.5 * (std::sqrt(5.0) - 1);
+    for (int it = 0; it < 200; ++it) {
+      const Real a = hi - g * (hi - lo), b = lo + g * (hi - lo);
+      if (pull(a) > pull(b))
+        hi = b;
+      else
+        lo = a;
+    }
+    const Real F_max = pull(0.5 * (lo + hi)), predicted = 3 * dm / (8 * kR);
+    const Real rel = (F_c - F_max) / F_c;
+    EXPECT_NEAR(0.5 * (lo + hi) / dm, 1.0, 0.01) << gamma;
+    EXPECT_GT(rel, 0.8 * predicted) << gamma;
+    EXPECT_LT(rel, 1.2 * predicted) << gamma;
+    // zero load at δ_eq = (9/4) δ_m for the small-overlap area: the exact law is left with
+    // the area's δ²/4 term there, −kπδ_eq²/4
+    const Real de = sjkr_equilibrium_overlap(k, kR, kE);
+    EXPECT_NEAR(pull(de), -k * kPi * de * de / 4, 1e-6 * k * kPi * de * de / 4) << gamma;
+  }
+}
+
+TEST(ContactLaw, SjkrForceAndNoHysteresis) {
+  using S = Slots<false, true, false, false, false>;
+  ContactMaterial mat;
+  mat.E = kE;
+  mat.alpha = tsuji_alpha(0.5);
+  mat.k_coh = sjkr_k_matching_pulloff(kR, kE, kGamma);
+  ContactHistory h;
+  ContactOut o;
+  ContactGeom g = head_on(2e-9, {});
+  ASSERT_TRUE(evaluate_contact<S>(g, mat, h, 1e-9, o));
+  const Real a = std::sqrt(kR * 2e-9);
+  const Real F_H = 4.0 / 3.0 * kE * a * a * a / kR;
+  const Real A = sjkr_area(2e-9, g.r_i, g.r_j, kR);
+  EXPECT_NEAR(o.F_ne, F_H - mat.k_coh * A, 1e-12 * F_H);
+  EXPECT_LT(o.F_ne, 0.0);  // attractive at small overlap
+  EXPECT_NEAR(o.a, a, 1e-15);
+  // Apart, no force, at once: the contact that was active ends at δ < 0 (JKR holds to −δ_c).
+  g.delta = -1e-15;
+  EXPECT_FALSE(evaluate_contact<S>(g, mat, h, 1e-9, o));
+  EXPECT_EQ(h.active, 0);
 }
 
 namespace {

@@ -6,6 +6,7 @@
 
 #include "dem_deck_runner.hpp"
 #include "lbdem/dem/contact/kernels/jkr.hpp"
+#include "lbdem/dem/contact/kernels/sjkr.hpp"
 #include "lbdem/scene/deck.hpp"
 
 using namespace lbdem;
@@ -46,6 +47,58 @@ TEST(DemValidation, PulloffLammpsBreakRule) {
   print_validation("dem_pulloff_lammps_rule", ed, r.wall_s);
   EXPECT_LT(ed, 1e-2);
   EXPECT_LT(r.results.at("pulloff_force_error"), 1e-2);
+}
+
+// SJKR (particles.contact.normal = "sjkr", LIGGGHTS's simplified JKR) with the k mapped from γ:
+// the quasi-static pull of dem_pulloff.toml peaks at JKR's F_c = 3πγR* (computed here from γ)
+// to the mapping's exact-area error 3δ_m/(8R*) = 6.5e-4 at φ = 1500 (bound 1e-3), and the contact
+// ends at δ = 0 (one step of the pull = 5e-4 δ_m), where JKR holds it to −δ_c.
+TEST(DemValidation, SjkrPulloffAtJkrForceAndNoHysteresis) {
+  const double R = 2.5e-6, E = 6.5e6, gamma = 8.29e-5, dt = 1e-9;
+  const double k = lbdem::dem::contact::sjkr_k_matching_pulloff(R, E, gamma);
+  const double dm = std::pow(M_PI * k * std::sqrt(R) / E, 2);  // δ_m, the peak's overlap
+  const double d0 = 3 * dm, v = dm / 2000 / dt;                // start past δ_eq = 2.25 δ_m
+  auto r = run_deck("dem_pulloff.toml",
+                    {"particles.contact.normal=\"sjkr\"",
+                     fmt::format("particles.init.positions=[4.5e-5,5e-5,5e-5,{:.17g},5e-5,5e-5]",
+                                 4.5e-5 + 1e-5 - d0),
+                     fmt::format("particles.init.velocities=[0,0,0,{:.17g},0,0]", v),
+                     fmt::format("simulation.end_time={:.17g}", (d0 + 0.5 * dm) / v)});
+  ASSERT_EQ(r.results.at("broke"), 1.0);
+  const double F_c = 3 * M_PI * gamma * R;
+  const double ef = std::fabs(r.results.at("max_tensile_force") - F_c) / F_c;
+  const double ed = std::fabs(r.results.at("detachment_overlap")) / dm;
+  print_validation("dem_sjkr_pulloff_force", ef, r.wall_s,
+                   fmt::format("max_tensile_N={:.6g} F_c_N={:.6g} predicted_rel={:.3g}",
+                               r.results.at("max_tensile_force"), F_c, 3 * dm / (8 * R)));
+  print_validation("dem_sjkr_detachment_at_zero", ed, r.wall_s);
+  EXPECT_LT(ef, 1e-3);
+  EXPECT_LT(ed, 1e-3);
+}
+
+// An SJKR collision without damping is elastic at any speed: the well gives back what it took.
+// At 2 mm/s, below JKR's sticking velocity (3.2 mm/s at φ = 1500), the same pair with full JKR
+// sticks (its hysteresis keeps F_c δ_c-scale energy).
+TEST(DemValidation, SjkrCollisionIsElasticWhereJkrSticks) {
+  const std::vector<std::string> slow = {
+      "particles.surface_energy=8.29e-5", "particles.init.velocities=[1e-3,0,0,-1e-3,0,0]",
+      "particles.init.positions=[4.45e-5,5e-5,5e-5,5.451e-5,5e-5,5e-5]",
+      "simulation.end_time=4e-5"};
+  auto with = [&](const char* normal) {
+    auto o = slow;
+    o.push_back(fmt::format("particles.contact.normal=\"{}\"", normal));
+    return run_deck("dem_hertz_collision.toml", o);
+  };
+  auto s = with("sjkr");
+  ASSERT_EQ(s.results.at("stuck"), 0.0);
+  const double ee = s.results.at("restitution_error"), eE = s.results.at("energy_error");
+  print_validation("dem_sjkr_elastic_restitution", ee, s.wall_s,
+                   fmt::format("e={:.6f}", s.results.at("restitution")));
+  print_validation("dem_sjkr_elastic_energy", eE, s.wall_s);
+  EXPECT_LT(ee, 1e-3);
+  EXPECT_LT(eE, 1e-4);
+  auto j = with("jkr");
+  EXPECT_EQ(j.results.at("stuck"), 1.0);
 }
 
 TEST(DemValidation, ZeroLoadEquilibrium) {

@@ -9,6 +9,7 @@
 #include "lbdem/dem/contact/kernels/jkr.hpp"
 #include "lbdem/dem/contact/kernels/mindlin.hpp"
 #include "lbdem/dem/contact/kernels/rolling.hpp"
+#include "lbdem/dem/contact/kernels/sjkr.hpp"
 #include "lbdem/dem/contact/kernels/twisting.hpp"
 #include "lbdem/dem/particle_store.hpp"
 
@@ -31,6 +32,9 @@ struct ContactMaterial {
   Real xi_r_crit = 0;          ///< m, critical rolling displacement
   Real twist_cap = 2.0 / 3.0;  ///< -, c in M_T,crit = c a F_crit
   Real break_ratio = -1;       ///< δ_break/δ_c: -1 (Marshall) or -0.4807 (LAMMPS)
+  /// J/m³, SJKR cohesion energy density k (sjkr.hpp): −k·A added to the Hertz force while
+  /// overlapping; 0: none. Used by the Hertz law only (the JKR law has its own adhesion).
+  Real k_coh = 0;
   /// JKR: locate contact onset and break inside the step and correct the step's impulse for
   /// the force jump there (`jkr_onset_force`, `jkr_break_force`); false: the plain
   /// velocity-Verlet evaluation.
@@ -48,7 +52,7 @@ struct ContactGeom {
   V3 w_rel;               ///< rad/s, ω_i - ω_j
   Real R = 0;             ///< m, R*
   Real m = 0;             ///< kg, m*
-  Real r_i = 0, r_j = 0;  ///< m, branch lengths for the torques
+  Real r_i = 0, r_j = 0;  ///< m, branch lengths for the torques (the radii; r_j = 0: a wall)
   JkrConstants jkr;       ///< for R* (only with adhesion)
   /// m/s, approach speed the normal dashpot uses when the material's `predict` is set (the
   /// predictor 2v^{n+1/2} - v^n of both partners along n: the dashpot force belongs to
@@ -188,6 +192,7 @@ inline __attribute__((always_inline)) bool evaluate_contact(const ContactGeom& g
     h.active = 1;
     a = hertz_contact_radius(g.delta, g.R);
     F_ne = hertz_force(a, g.R, mat.E);
+    if (mat.k_coh > 0) F_ne -= mat.k_coh * sjkr_area(g.delta, g.r_i, g.r_j, g.R);
   }
   h.a = a;
   const Real v_n = dot(g.v_rel, g.n);  // approach positive
