@@ -26,6 +26,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import seed_stats as ss  # noqa: E402
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 MODES = {
     "defaults": [],
@@ -75,12 +78,8 @@ def observables(d):
 
 
 def welch(a, b):
-    def ms(x):
-        m = sum(x) / len(x)
-        v = sum((y - m) ** 2 for y in x) / (len(x) - 1)
-        return m, max(1.0, math.sqrt(v))
-    (ma, sa), (mb, sb) = ms(a), ms(b)
-    return ma, mb, abs(ma - mb) / math.sqrt(sa * sa / len(a) + sb * sb / len(b))
+    """Welch's |t| with each sample's standard deviation floored at one count."""
+    return ss.welch_t(a, b, floor=1.0)
 
 
 def main():

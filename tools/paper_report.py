@@ -6,6 +6,7 @@ the paper's findings, one by one, and the stiffness-against-cost table.
         [--only 2d_A4,3d_D1,...] [--full 2d_A4,2d_C4] [--full-quick 2d_A4,2d_C4]
         [--stiffness] [--stiffness-t2d 15] [--stiffness-moduli 6.5e6,6.5e5,6.5e4,1e9]
         [--reuse] [--report-only] [--out-dir out/paper] [--docs-dir docs]
+    /usr/bin/python3 tools/paper_report.py --seeds 5 --jobs 2 --threads 1 [--full CASES]
 
 - the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
   reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref;
@@ -14,6 +15,12 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   asks for where a full case does not fit in a session);
 - --stiffness: 2D A.4 at the paper's λ, λ/10, λ/100 and E* = 1 GPa (or --stiffness-moduli),
   the same physical time t_2D = --stiffness-t2d for each, crossings counted from a third of it;
+- --seeds N [--full CASES] [--seeds-t2d T] [--jobs J]: seed ensembles. Each case (default
+  2d_A1,2d_A4,2d_C1,2d_C4; the full decks: the paper's stiffness) runs for seeds 1..N, to the
+  full length or to t_2D = T, with one non-adhesive reference per family and seed (γ = 0, no
+  freeze wall, full length: past the filling time of the flux balance), J runs at a time; the
+  2D findings 1–3 are judged from 95 % intervals over the seeds (tools/seed_stats.py) and
+  written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/);
 - --reuse: keep runs whose run.json says "completed";  --report-only: run nothing;
 - --out-dir, --docs-dir: where the runs are and where the page and its figures go (the unit
   test tests/unit/io/test_paper_report.py points them at a synthetic run tree).
@@ -50,6 +57,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import csv_columns as cc  # noqa: E402
+import seed_stats as ss  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "paper"
@@ -133,6 +141,19 @@ def run_case(lbdem, deck, out, sets, threads, reuse):
 
 
 NO_ADHESION = ["particles.surface_energy=0", "particles.walls.surface_energy=0"]
+# The seed ensembles' reference is the channel without adhesion at all: the freeze wall stands
+# for adhesion to the wall (a particle that touches it stays), so it is off too, and the count
+# can reach the steady state the flux balance predicts (with the freeze wall the reference
+# keeps collecting frozen particles and has none).
+NO_ADHESION_NO_FREEZE = NO_ADHESION + ["particles.walls.freeze=false"]
+
+
+def run_many(lbdem, jobs, threads, reuse, runs):
+    """run_case for every (deck, out, sets) of `runs`, `jobs` at a time (each `threads`
+    threads); the list is run in its order, so put the longest first."""
+    import concurrent.futures as cf
+    with cf.ThreadPoolExecutor(max(1, jobs)) as ex:
+        list(ex.map(lambda r: run_case(lbdem, r[0], r[1], r[2], threads, reuse), runs))
 
 
 # ----------------------------------------------------------------------------- reading
@@ -256,11 +277,12 @@ class EmptyFigureError(RuntimeError):
 
 
 REFERENCE = "reference"  # gid of guide lines (N̄ = 1, the analytic profile): not data
+BAND = "band"  # gid of an interval drawn around a curve: checked through that curve
 SAVED = []  # what every saved figure held (check_figure's summary), for the unit test
 
 
 def _has_finite_data(artist):
-    if artist.get_gid() == REFERENCE:
+    if artist.get_gid() in (REFERENCE, BAND):
         return False
     if isinstance(artist, matplotlib.lines.Line2D):
         x = np.asarray(artist.get_xdata(), float)
@@ -784,6 +806,542 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
 """
 
 
+# ----------------------------------------------------------------------------- seed ensembles
+SEED_CASES = "2d_A1,2d_A4,2d_C1,2d_C4"
+
+
+def deck_end_time(deck):
+    return float([ln for ln in Path(deck).read_text().splitlines()
+                  if ln.startswith("end_time")][0].split("=")[1].split("#")[0])
+
+
+def seed_label(t2d):
+    return "full" if not t2d else f"t2d_{t2d:g}"
+
+
+def seed_runs(cases, seeds, t2d, out):
+    """(deck, out, sets) of every run of the seed ensembles, longest first: each case of
+    `cases` (the full decks of inputs/paper/: the paper's stiffness) for seeds 1..N, ended at
+    t_2D = t2d if given, and one non-adhesive reference per family and seed (the family's φ = 15
+    deck, γ = 0, no freeze wall) at the full length, which is past the filling time the flux
+    balance gives (reference_fill_t2d)."""
+    runs, refs = [], []
+    for stem in cases:
+        deck = ROOT / "inputs/paper" / f"{stem}.toml"
+        W = H if stem.startswith("2d") else TWO_R
+        end = [f"simulation.end_time={t2d * W / U[letter(stem)]:.6g}"] if t2d else []
+        cost = phi(stem) ** 0.25 / U[letter(stem)]  # order only: A.4 is the longest run
+        for k in range(1, seeds + 1):
+            runs.append((cost, (deck, out / seed_label(t2d) / stem / f"s{k}",
+                                end + [f"simulation.seed={k}", "output.vtk=false"])))
+    for fam in sorted({family(s) for s in cases}):
+        deck = ROOT / "inputs/paper" / f"{fam}1.toml"
+        for k in range(1, seeds + 1):
+            refs.append((0, (deck, out / "ref" / fam / f"s{k}",
+                             NO_ADHESION_NO_FREEZE + [f"simulation.seed={k}", "output.vtk=false"])))
+    return [r for _, r in sorted(runs, key=lambda x: -x[0])] + [r for _, r in refs]
+
+
+C_OPEN = cc.name("crossings.csv", "size_open")
+C_PART = cc.name("crossings.csv", "particles")
+S_INJ = cc.name("series.csv", "particles_injected")
+SIZE_CLASSES = [(1, 1, "1"), (2, 6, "2–6"), (7, 18, "7–18"), (19, math.inf, "≥ 19")]
+SEED_STAT_START = 10.0  # t_2D: the full decks' [analysis] start (one flow-through)
+MARGIN = 0.05  # an increase below 5 % of the lower value is "no increase" (increase_verdict)
+SLOPE_MARGIN = 0.02  # N̄_tot rising by less than 0.02 per 100 t_2D is "not rising"
+
+
+def crossing_classes(r, plane_index=-1):
+    """The crossings of one plane (default the last, x/W = 6) in the paper's size classes:
+    {'n': aggregates, 'p': particles, 'num': {class: % of aggregates}, 'part': {class: % of
+    particles}, 'mean_num': particles per aggregate, 'mean_part': the particle-weighted mean
+    size}. The open class (≥ 20) enters the particle-weighted mean with its own mean size."""
+    c = r.cross
+    plane, size, cnt = col(c, C_PLANE), col(c, C_SIZE), col(c, C_COUNT)
+    part = col(c, C_PART)
+    if plane is None or size is None or cnt is None or part is None or not len(plane):
+        return None
+    p0 = sorted(set(plane.tolist()))[plane_index]
+    m = plane == p0
+    s, n, q = size[m], cnt[m], part[m]
+    N, P = n.sum(), q.sum()
+    if N == 0:
+        return None
+    out = {"n": float(N), "p": float(P), "num": {}, "part": {}, "plane": float(p0)}
+    for lo, hi, lab in SIZE_CLASSES:
+        k = (s >= lo) & (s <= hi)
+        out["num"][lab] = 100 * float(n[k].sum()) / N
+        out["part"][lab] = 100 * float(q[k].sum()) / P if P > 0 else math.nan
+    nz = n > 0
+    out["mean_num"] = float(P / N)
+    out["mean_part"] = float((q[nz] ** 2 / n[nz]).sum() / P) if P > 0 else math.nan
+    return out
+
+
+def reference_fill_t2d(deck):
+    """t_2D by which the non-adhesive channel holds its steady count (flux balance): the slowest
+    injected particles, centres one radius from a wall, move at u = 6U η(1 − η), η = r/H, and
+    need (L/H)/(6 η (1 − η)) to cross the channel."""
+    txt = Path(deck).read_text()
+
+    def val(key):
+        return float([ln for ln in txt.splitlines() if ln.strip().startswith(key)][0]
+                     .split("=")[1].split("#")[0])
+    L, Hh, d = val("length"), val("height"), val("diameter")
+    eta = d / 2 / Hh
+    return (L / Hh) / (6 * eta * (1 - eta))
+
+
+def flux_balance_count(lbdem, deck, sets):
+    """The steady count `lbdem check` predicts by flux balance (one place: the C++)."""
+    cmd = [str(lbdem), "check", str(deck)] + [x for kv in sets for x in ("--set", kv)]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    for ln in (p.stdout + p.stderr).splitlines():
+        if "steady count by flux balance" in ln:
+            return float(ln.split("balance")[1].split()[0])
+    return math.nan
+
+
+class Ensemble:
+    """The seeds of one case: Run objects of out/<label>/<stem>/s<k>."""
+
+    def __init__(self, d, stem):
+        self.stem = stem
+        self.runs = [Run(p, stem) for p in sorted(d.glob("s*"), key=lambda p: int(p.name[1:]))
+                     if (p / "run.json").exists()]
+
+    def values(self, f):
+        return [f(r) for r in self.runs]
+
+    def ci(self, f, floor=0.0):
+        return ss.mean_ci(self.values(f), floor)
+
+
+def seed_ref(d, stem, t_fill):
+    """Per seed of a reference: (steady mean over t_2D ≥ t_fill, relative drift over that window
+    from a straight-line fit: slope × window / mean)."""
+    e = Ensemble(d, stem)
+    out = []
+    for r in e.runs:
+        t, n = r.ntot()
+        td = r.t_dimless(t)
+        m = td >= t_fill
+        if m.sum() < 4:
+            out.append((math.nan, math.nan))
+            continue
+        mean = float(n[m].mean())
+        slope = np.polyfit(td[m], n[m], 1)[0]
+        out.append((mean, float(slope * (td[m][-1] - td[m][0]) / mean)))
+    return e, out
+
+
+def sealed_time(r):
+    """t_2D from which no particle entered to the end although injection was due (injected
+    constant, delays growing); NaN if particles entered until the end."""
+    t, inj, dl = col(r.series, S_TIME), col(r.series, S_INJ), col(r.series, S_DELAYS)
+    if t is None or inj is None or dl is None or len(t) < 3:
+        return math.nan
+    changed = np.nonzero(np.diff(inj) > 0)[0]
+    k = changed[-1] + 1 if len(changed) else 0
+    if k >= len(t) - 1 or dl[-1] <= dl[k]:
+        return math.nan
+    return float(r.t_dimless(t[k]))
+
+
+def band(ens, ref_mean):
+    """(t_2D grid, mean, half-width) of N_tot(t)/ref_mean over the seeds (common rows)."""
+    curves = []
+    for r in ens.runs:
+        t, n = r.ntot()
+        if len(t):
+            curves.append((r.t_dimless(t), n / ref_mean))
+    if not curves:
+        return np.array([]), np.array([]), np.array([])
+    tmax = min(c[0][-1] for c in curves)
+    grid = np.linspace(0, tmax, 400)
+    ys = np.array([np.interp(grid, c[0], c[1]) for c in curves])
+    m = ys.mean(axis=0)
+    h = (ss.t975(len(ys) - 1) * ys.std(axis=0, ddof=1) / math.sqrt(len(ys))
+         if len(ys) > 1 else np.full_like(m, np.nan))
+    return grid, m, h
+
+
+def seeds_figures(ens, refs, fill, flux, label, base):
+    figs = []
+    stems_ = [s for s in ens if ens[s].runs]
+    if stems_:
+        n = len(stems_)
+        fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.0), sharey=True, squeeze=False)
+        labs = [c[2] for c in SIZE_CLASSES]
+        x = np.arange(len(labs))
+        for ax, stem in zip(axes[0], stems_):
+            for off, key, name in ((-0.2, "num", "% aggregates"), (0.2, "part", "% particles")):
+                ms = [ens[stem].ci(lambda r, c=c: (crossing_classes(r) or {key: {c: math.nan}})
+                                   [key][c]) for c in labs]
+                ax.bar(x + off, [m[0] for m in ms], width=0.4, yerr=[m[1] for m in ms],
+                       capsize=2, label=name)
+            ax.set_xticks(x, labs)
+            ax.set_title(f"{case_label(stem)}, φ = {phi(stem)}, {len(ens[stem].runs)} seeds",
+                         fontsize=9)
+            ax.set_xlabel("aggregate size N_c at x/H = 6")
+            ax.set_yscale("log")
+        axes[0][0].set_ylabel("% (mean, 95 % interval)")
+        axes[0][0].legend(fontsize=7)
+        figs.append(("Figs. 6/11 analogue: the size classes crossing x/H = 6, number- and "
+                     "particle-weighted, mean and 95 % interval over the seeds",
+                     savefig(fig, f"seeds_{label}_classes.png", base, stems_)))
+    groups = [(f"Re = {RE[k]}", [s for s in stems_ if letter(s) == k]) for k in "ABC"]
+    groups = [(g, ss_) for g, ss_ in groups if ss_]
+    if groups:
+        fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.2), squeeze=False)
+        for ax, (g, names) in zip(axes[0], groups):
+            for stem in names:
+                ref = refs.get(family(stem), (math.nan,))[0]
+                t, m, h = band(ens[stem], ref)
+                line, = ax.plot(t, m, label=f"{case_label(stem)}, φ = {phi(stem)}")
+                ax.fill_between(t, m - h, m + h, color=line.get_color(), alpha=0.25, lw=0, gid=BAND)
+            ax.axhline(1, color="k", lw=0.5, gid=REFERENCE)
+            ax.set_title(g, fontsize=9)
+            ax.set_xlabel("t_2D = U t / H")
+            ax.legend(fontsize=7)
+        axes[0][0].set_ylabel("N̄_tot = N_tot / N_tot,ref (steady)")
+        figs.append(("Fig. 7 analogue: N̄_tot against t_2D, mean and 95 % band over the seeds, "
+                     "normalised by the steady non-adhesive count",
+                     savefig(fig, f"seeds_{label}_ntot.png", base,
+                             [s for _, names in groups for s in names])))
+    if refs:
+        fams = sorted(refs)
+        fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 3.2), squeeze=False)
+        for ax, fam in zip(axes[0], fams):
+            e = refs[fam][2]
+            t, m, h = band(e, 1.0)
+            stem = fam + "1"
+            line, = ax.plot(t, m, label=f"{case_label(stem)} without adhesion, "
+                            f"{len(e.runs)} seeds")
+            ax.fill_between(t, m - h, m + h, color=line.get_color(), alpha=0.25, lw=0, gid=BAND)
+            ax.axhline(flux[fam], color="k", ls="--", lw=0.8, gid=REFERENCE,
+                       label=f"flux balance {flux[fam]:.1f}")
+            ax.axvline(fill[fam], color="k", ls=":", lw=0.8, gid=REFERENCE,
+                       label=f"filled, t_2D = {fill[fam]:.0f}")
+            ax.set_xlabel("t_2D = U t / H")
+            ax.set_ylabel("N_tot")
+            ax.legend(fontsize=7)
+        figs.append(("The non-adhesive reference: N_tot against t_2D beside the flux balance",
+                     savefig(fig, "seeds_reference.png", base.parent,
+                             [f + "1" for f in fams])))
+    return figs
+
+
+def seeds_report(cases, seeds, t2d, out, argv, lbdem):
+    """docs/paper-seeds.md from out/seeds/: the 2D findings 1–3 from N seeds per case."""
+    label = seed_label(t2d)
+    base = out / label
+    ens = {s: Ensemble(base / s, s) for s in cases}
+    refs, fill, flux = {}, {}, {}
+    for fam in sorted({family(s) for s in cases}):
+        deck = ROOT / "inputs/paper" / f"{fam}1.toml"
+        fill[fam] = reference_fill_t2d(deck)
+        flux[fam] = flux_balance_count(lbdem, deck, NO_ADHESION_NO_FREEZE)
+        e, per = seed_ref(out / "ref" / fam, fam + "1", fill[fam])
+        if e.runs:
+            m, h, n = ss.mean_ci([p[0] for p in per])
+            refs[fam] = (m, h, e, per)
+    figs = seeds_figures(ens, refs, fill, flux, label, base)
+    L = []
+    add = L.append
+    length = "the paper's full length" if not t2d else f"t_2D = {t2d:g}"
+    add("# The 2D findings from seed ensembles at the paper's stiffness\n")
+    add("Generated by `tools/paper_report.py` from the runs under `out/paper/seeds/` (do not edit "
+        "by hand). Command: `/usr/bin/python3 tools/paper_report.py " + " ".join(argv) + "`.\n")
+    add(SEEDS_INTRO.format(length=length, seeds=seeds, start=SEED_STAT_START,
+                           margin=100 * MARGIN))
+    add("## Runs\n")
+    add("| case | seeds completed | t_2D reached | wall s per run (median) | crossings at x/H = 6 "
+        "per run |")
+    add("|---|---|---|---|---|")
+    for stem, e in ens.items():
+        walls = sorted(r.wall for r in e.runs)
+        done = sum(r.status == "completed" for r in e.runs)
+        add(f"| {case_label(stem)} | {done} of {len(e.runs)} | "
+            f"{fmtv(min((r.t_end_dimless() for r in e.runs), default=math.nan), '.1f')} | "
+            f"{fmtv(walls[len(walls) // 2] if walls else math.nan, '.0f')} | "
+            f"{ss.pm(*e.ci(lambda r: (crossing_classes(r) or {'n': math.nan})['n'])[:2], '.0f')} |")
+    add("")
+    add("## The steady reference\n")
+    add(REF_INTRO)
+    add("| family | flux balance (`lbdem check`) | filled from t_2D | steady N_tot,ref (mean over "
+        "t_2D ≥ filled, 95 % over seeds) | relative drift over that window | seeds |")
+    add("|---|---|---|---|---|---|")
+    for fam, (m, h, e, per) in refs.items():
+        dm, dh, _ = ss.mean_ci([p[1] for p in per])
+        add(f"| {fam} | {fmtv(flux[fam], '.1f')} | {fmtv(fill[fam], '.1f')} | {ss.pm(m, h, '.1f')} | "
+            f"{ss.pm(dm, dh, '.2g')} | {len(e.runs)} |")
+    add("")
+    add("\n".join(seeds_findings(ens, refs)))
+    for line in sensitivity_section(out):
+        add(line)
+    add("## Figures\n")
+    for cap, path in figs:
+        add(f"**{cap}**\n\n![{cap}]({path})\n")
+    (DOCS / "paper-seeds.md").write_text("\n".join(L) + "\n")
+    print(f"wrote {DOCS / 'paper-seeds.md'}")
+    return 0
+
+
+def nc(lab):
+    return f"N_c {lab}" if lab.startswith("≥") else f"N_c = {lab}"
+
+
+def seeds_findings(ens, refs):
+    out = []
+    have = [s for s in ens if ens[s].runs]
+
+    def contrast(f, lo_stem, hi_stem):
+        a, b = ens[lo_stem].values(f), ens[hi_stem].values(f)
+        d, lo, hi = ss.diff_ci(a, b)
+        base = ss.mean_sd(a)[0]
+        return d, lo, hi, ss.increase_verdict(lo, hi, MARGIN * abs(base))
+
+    def pairs():
+        ps = []
+        for k in "ABC":
+            row = sorted([s for s in have if letter(s) == k], key=phi)
+            if len(row) >= 2:
+                ps.append((f"φ {phi(row[0])} → {phi(row[-1])} at Re = {RE[k]}", row[0], row[-1]))
+        for p_ in sorted({phi(s) for s in have}):
+            col_ = sorted([s for s in have if phi(s) == p_], key=lambda s: RE[letter(s)])
+            if len(col_) >= 2:
+                ps.append((f"Re {RE[letter(col_[0])]} → {RE[letter(col_[-1])]} at φ = {p_}",
+                           col_[0], col_[-1]))
+        return ps
+
+    def contrast_table(f, spec, re_too=True):
+        rows, verdicts = [], []
+        for name, a, b in pairs():
+            if not re_too and name.startswith("Re"):
+                continue
+            d, lo, hi, v = contrast(f, a, b)
+            verdicts.append(v)
+            rows.append(f"| {name} | {fmtv(d, spec)} | [{fmtv(lo, spec)}, {fmtv(hi, spec)}] | {v} |")
+        return (["| contrast | increase | 95 % interval | reading |", "|---|---|---|---|"] + rows,
+                ss.combine(verdicts))
+
+    # 1. aggregates grow with φ and Re
+    t = ["### 1. Aggregates grow with φ and with Re (paper: Figs. 3–6)\n",
+         "The size classes crossing x/H = 6 (the paper reads its Fig. 6 in these classes), "
+         "mean ± 95 % interval over the seeds, as % of the aggregates (number-weighted, the "
+         "paper's Eq. 11 counts) and as % of the particles:\n",
+         "| case | " + " | ".join(f"{nc(c[2])} (aggr.)" for c in SIZE_CLASSES) + " | "
+         + " | ".join(f"{nc(c[2])} (part.)" for c in SIZE_CLASSES)
+         + " | mean size (aggr.) | mean size (part.) |",
+         "|---|" + "---|" * (2 * len(SIZE_CLASSES) + 2)]
+    for stem in have:
+        e = ens[stem]
+        cells = [ss.pm(*e.ci(lambda r, c=c[2], k=k: (crossing_classes(r) or {k: {c: math.nan}})
+                             [k][c])[:2], ".3g")
+                 for k in ("num", "part") for c in SIZE_CLASSES]
+        cells += [ss.pm(*e.ci(lambda r, k=k: (crossing_classes(r) or {k: math.nan})[k])[:2], ".3g")
+                  for k in ("mean_num", "mean_part")]
+        t.append(f"| {case_label(stem)} | " + " | ".join(cells) + " |")
+    tab, v_num = contrast_table(lambda r: (crossing_classes(r) or {"mean_num": math.nan})
+                                ["mean_num"], ".3g")
+    t += ["\nContrasts of the mean size (number-weighted):\n"] + tab
+    tab, v_part = contrast_table(lambda r: (crossing_classes(r) or {"mean_part": math.nan})
+                                 ["mean_part"], ".3g")
+    t += ["\nContrasts of the mean size (particle-weighted):\n"] + tab
+    t.append(f"\nVerdict: number-weighted **{v_num}**, particle-weighted **{v_part}**.\n")
+    out.append("\n".join(t))
+
+    # 2. wall deposition at high adhesion
+    t = ["### 2. Wall deposition, a monolayer, at high adhesion (paper: from φ = 1500)\n",
+         "Frozen particles (the freeze wall) and wall-attached particles (frozen, and every "
+         "particle of an aggregate touching a frozen one) at the end, mean ± 95 % interval; the "
+         "monolayer coverage is n_frozen·d/(2L) of the two walls:\n",
+         "| case | frozen (end) | coverage | wall-attached (end) |", "|---|---|---|---|"]
+    for stem in have:
+        e = ens[stem]
+        fm, fh, _ = e.ci(lambda r: r.frozen_end())
+        t.append(f"| {case_label(stem)} | {ss.pm(fm, fh, '.3g')} | "
+                 f"{ss.pm(fm * 10e-6 / 4e-3, fh * 10e-6 / 4e-3, '.2g')} | "
+                 f"{ss.pm(*e.ci(lambda r: r.wall_particles_end())[:2], '.3g')} |")
+    tab, v_f = contrast_table(lambda r: r.frozen_end(), ".3g", re_too=False)
+    t += ["\nContrasts of the frozen count:\n"] + tab
+    tab, v_w = contrast_table(lambda r: r.wall_particles_end(), ".3g", re_too=False)
+    t += ["\nContrasts of the wall-attached count:\n"] + tab
+    t.append(f"\nVerdict: frozen **{v_f}**, wall-attached **{v_w}**.\n")
+    out.append("\n".join(t))
+
+    # 3. C.4 clogs and never reaches a steady state
+    t = ["### 3. C.4 clogs and never reaches a steady state (paper: Figs. 5d, 7)\n", CLOG_INTRO,
+         "| case | N̄_tot (t_2D ≥ 10) | N̄_tot (end) | slope of N̄_tot per 100 t_2D, last half | "
+         "seeds clogged (≥ 95 % wall-attached) | clogged from t_2D | seeds with the inlet "
+         "sealed | sealed from t_2D | injection delays (end) |", "|---|---|---|---|---|---|---|---|---|"]
+    clogged, slopes, clog_p = {}, {}, math.nan
+    for stem in have:
+        e = ens[stem]
+        ref = refs.get(family(stem), (math.nan, math.nan))
+        rm, rh = ref[0], ref[1]
+
+        def ratio_ci(f):
+            m, h, n = e.ci(f)
+            return m / rm, abs(m / rm) * math.hypot(h / m if m else 0, rh / rm)
+
+        def slope(r):
+            tt, n = r.ntot()
+            td = r.t_dimless(tt)
+            k = td >= td.max() / 2 if len(td) else td > 0
+            return 100 * np.polyfit(td[k], n[k] / rm, 1)[0] if k.sum() > 3 else math.nan
+        ct = e.values(clog_time)
+        st = e.values(sealed_time)
+        kc = sum(not math.isnan(x) for x in ct)
+        ks = sum(not math.isnan(x) for x in st)
+        clogged[stem] = (kc, len(e.runs))
+        slopes[stem] = e.values(slope)
+        t.append(f"| {case_label(stem)} | {ss.pm(*ratio_ci(lambda r: r.mean_ntot(SEED_STAT_START)))} | "
+                 f"{ss.pm(*ratio_ci(lambda r: float(r.ntot()[1][-1])))} | "
+                 f"{ss.pm(*e.ci(slope)[:2], '.2g')} | {kc} of {len(e.runs)} | "
+                 f"{ss.pm(*ss.mean_ci(ct)[:2], '.3g')} | {ks} of {len(e.runs)} | "
+                 f"{ss.pm(*ss.mean_ci(st)[:2], '.3g')} | "
+                 f"{ss.pm(*e.ci(lambda r: float(col(r.series, S_DELAYS)[-1]))[:2], '.3g')} |")
+    v = ss.UNCLEAR
+    if "2d_C4" in clogged:
+        k4, n4 = clogged["2d_C4"]
+        ko = sum(k for s_, (k, _) in clogged.items() if s_ != "2d_C4")
+        no = sum(n for s_, (_, n) in clogged.items() if s_ != "2d_C4")
+        if no and n4:
+            p = ss.fisher_greater(k4, n4, ko, no)
+            if p < 0.05:
+                v = ss.HOLDS
+            elif k4 / n4 <= ko / no and ss.wilson(k4, n4)[2] < 0.5:
+                v = ss.FAILS
+            clog_p = p
+    rising = ss.UNCLEAR
+    if "2d_C4" in slopes:
+        m, h, _ = ss.mean_ci(slopes["2d_C4"])
+        rising = ss.increase_verdict(m - h, m + h, SLOPE_MARGIN)
+    t.append(f"\nVerdict on \"C.4 clogs (and the others do not)\": **{v}** (Fisher's exact test "
+             f"of C.4's clogged seeds against the other cases' pooled, one-sided p = "
+             f"{fmtv(clog_p, '.2g')}; holds below 0.05). Verdict on \"C.4's N̄_tot still rises "
+             f"at the end\" (the slope's interval above 0; does not hold below "
+             f"{SLOPE_MARGIN:g} per 100 t_2D): **{rising}**. " + CLOG_READING + "\n")
+    out.append("\n".join(t))
+    return out
+
+
+SEEDS_INTRO = """Each case is the paper deck of `inputs/paper/` as it is (the paper's E* = 6.5 MPa
+and γ, today's contact integration: located JKR events, implicit aggregates, the automatic
+coupling interval), run to {length} for seeds 1–{seeds} (`simulation.seed`: the injection's
+positions and order), one thread per run, two runs side by side. Statistics start at t_2D =
+{start:g} (one flow-through). Every number is a mean over the seeds with its two-sided 95 %
+Student-t interval (`tools/seed_stats.py`); a contrast between two cases is Welch's interval of
+the difference of their means. A contrast reads **holds** when its interval lies above 0,
+**does not hold** when it lies below {margin:g} % of the lower case's mean (an increase that
+large is excluded), and **cannot tell** otherwise; a finding holds when every contrast holds
+and does not hold when one does not. This page covers the 2D cases run in seed ensembles so
+far; docs/paper-comparison.md keeps the single-seed matrix at E*/100, made with earlier
+builds.
+"""
+
+SENS_INTRO = """Each reading runs the quick 2D A decks at the paper's E* (t_2D = 15, crossings
+counted from t_2D = 6), changing one thing: the cohesion law (SJKR as LIGGGHTS has it, `gran
+cohesion sjkr`: F = k·A while overlapping, no pull-off hysteresis, with k mapped from the
+paper's φ so that its largest pull equals full JKR's F_c = 3πγR*, docs/dem.md), the injection's
+cross-stream sampling (uniform instead of flux-weighted), or the stiffness (E*/100, where
+stiffness can matter: at φ = 15 and 150). Mean ± 95 % interval over the seeds.
+"""
+
+REF_INTRO = """N̄_tot = N_tot/N_tot,ref needs the count of the same channel without adhesion, at its
+steady state. The reference runs the family's φ = 15 deck with γ = 0 on particles and walls
+and without the freeze wall (which stands for adhesion to the wall: with it, the reference
+keeps collecting frozen particles and never settles), to the full length. Its steady count is
+the mean over the window after the filling time the flux balance gives (the slowest injected
+particles, one radius from a wall, cross the channel in (L/H)/(6η(1−η)), η = r/H), beside
+`lbdem check`'s flux-balance prediction; the drift (slope × window / mean) shows whether that
+window is steady.
+"""
+
+CLOG_INTRO = """Judged on the channel, not on N̄_tot alone: a seed is *clogged* from the first
+t_2D after which ≥ 95 % of the particles in the channel are wall-attached to the end; the
+inlet is *sealed* from the last injection on, when injections were still due (the injector
+delays a particle whose slab is crowded, it never drops one: `particles_inject_delays`).
+"""
+
+CLOG_READING = """A sealed inlet stops injection in lbdem; LIGGGHTS's insertion, which the paper
+used, skips an insertion that finds no room, so it too would insert fewer once the clog fills
+the inlet slab; neither keeps feeding the channel, and a clog that seals the inlet leaves the
+count flat (a steady state) once the particles downstream of it have left."""
+
+
+# The model's sensitivities (issue 18 item 5): variants of the quick 2D A decks at the paper's
+# E* (t_2D = 15, statistics from t_2D = 6), each against the default reading.
+PAPER_E = "particles.effective_modulus=6.5e6"
+SENSITIVITIES = [
+    ("jkr", "full JKR (the default)", [PAPER_E], "1234"),
+    ("sjkr", "SJKR, LIGGGHTS's cohesion (k of the same largest pull)",
+     [PAPER_E, 'particles.contact.normal="sjkr"'], "1234"),
+    ("uniform", "full JKR, uniform injection", [PAPER_E, 'particles.inject.sampling="uniform"'],
+     "14"),
+    ("soft", "full JKR at E*/100 (the quick decks' stiffness)", [], "12"),
+]
+
+
+def sensitivity_runs(seeds, out):
+    runs = []
+    for key, _, sets, phis in SENSITIVITIES:
+        for k in phis:
+            for j in range(1, seeds + 1):
+                runs.append((ROOT / "inputs/paper/quick" / f"2d_A{k}.toml",
+                             out / "sens" / key / f"2d_A{k}" / f"s{j}",
+                             sets + [f"simulation.seed={j}", "output.vtk=false"]))
+    return sorted(runs, key=lambda r: 0 if "sjkr" in str(r[1]) else 1)
+
+
+def sensitivity_section(out):
+    """The sensitivity tables, from out/sens/<variant>/<case>/s<k> (empty if not run)."""
+    if not (out / "sens").exists():
+        return []
+    t = ["## The model's sensitivities (2D, Re = 0.75)\n", SENS_INTRO,
+         "| reading | case | seeds | mean size (aggr.) | mean size (part.) | % aggregates ≥ 2 | "
+         "frozen (end) | wall-attached (end) | wall s per run (median) |",
+         "|---|---|---|---|---|---|---|---|---|"]
+    verdicts = []
+    ens = {}
+    for key, label, _, phis in SENSITIVITIES:
+        for k in phis:
+            e = Ensemble(out / "sens" / key / f"2d_A{k}", f"2d_A{k}")
+            if not e.runs:
+                continue
+            ens[(key, k)] = e
+            cc_ = lambda r, f: (crossing_classes(r) or {f: math.nan})[f]  # noqa: E731
+            walls = sorted(r.wall for r in e.runs)
+            t.append(f"| {label} | {case_label(f'2d_A{k}')} (φ = {PHI[k]}) | {len(e.runs)} | "
+                     f"{ss.pm(*e.ci(lambda r: cc_(r, 'mean_num'))[:2])} | "
+                     f"{ss.pm(*e.ci(lambda r: cc_(r, 'mean_part'))[:2])} | "
+                     f"{ss.pm(*e.ci(lambda r: 100 - cc_(r, 'num')['1'] if crossing_classes(r) else math.nan)[:2])} | "
+                     f"{ss.pm(*e.ci(lambda r: r.frozen_end())[:2])} | "
+                     f"{ss.pm(*e.ci(lambda r: r.wall_particles_end())[:2])} | "
+                     f"{fmtv(walls[len(walls) // 2], '.0f')} |")
+    t.append("")
+    mean = lambda r: (crossing_classes(r) or {"mean_num": math.nan})["mean_num"]  # noqa: E731
+    for key, label, _, phis in SENSITIVITIES:
+        if (key, phis[0]) in ens and (key, phis[-1]) in ens and len(phis) > 1:
+            d, lo, hi = ss.diff_ci(ens[(key, phis[0])].values(mean), ens[(key, phis[-1])].values(mean))
+            base = ss.mean_sd(ens[(key, phis[0])].values(mean))[0]
+            v = ss.increase_verdict(lo, hi, MARGIN * abs(base))
+            verdicts.append(f"- {label}: the mean size (number-weighted) from φ = {PHI[phis[0]]} to "
+                            f"{PHI[phis[-1]]} changes by {fmtv(d)} [{fmtv(lo)}, {fmtv(hi)}]: "
+                            f"grows with φ **{v}**.")
+    for key in ("sjkr", "uniform", "soft"):
+        for k in "1234":
+            if (key, k) in ens and ("jkr", k) in ens:
+                d, lo, hi = ss.diff_ci(ens[("jkr", k)].values(mean), ens[(key, k)].values(mean))
+                label = [x[1] for x in SENSITIVITIES if x[0] == key][0]
+                verdicts.append(f"- {label} against full JKR at φ = {PHI[k]}: mean size "
+                                f"{fmtv(d, '+.3g')} [{fmtv(lo, '+.3g')}, {fmtv(hi, '+.3g')}].")
+    t += ["Readings (95 % Welch intervals over the seeds):\n"] + verdicts + [""]
+    return t
+
+
 def main(argv=None):
     global OUT, DOCS, FIG
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -801,10 +1359,27 @@ def main(argv=None):
     ap.add_argument("--out-dir", default=str(OUT), help="the runs (default out/paper)")
     ap.add_argument("--docs-dir", default=str(DOCS),
                     help="where paper-comparison.md and paper/*.png go (default docs)")
+    ap.add_argument("--seeds", type=int, default=0,
+                    help="seed ensembles: run every --full case (default " + SEED_CASES + ") and "
+                    "its non-adhesive reference for seeds 1..N and write docs/paper-seeds.md")
+    ap.add_argument("--seeds-t2d", type=float, default=0.0,
+                    help="with --seeds: end the runs at this t_2D instead of the full length")
+    ap.add_argument("--sensitivity", type=int, default=0,
+                    help="with --seeds: also run the model's sensitivities (the cohesion law, the "
+                    "injection's sampling, E*) on the quick 2D A decks for this many seeds")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="runs at once (each with --threads threads)")
     argv = sys.argv[1:] if argv is None else list(argv)
     a = ap.parse_args(argv)
     OUT, DOCS = Path(a.out_dir).resolve(), Path(a.docs_dir).resolve()
     FIG = DOCS / "paper"
+    if a.seeds:
+        cases = [s for s in (a.full or SEED_CASES).split(",") if s]
+        if not a.report_only:
+            run_many(a.lbdem, a.jobs, a.threads, a.reuse,
+                     seed_runs(cases, a.seeds, a.seeds_t2d, OUT / "seeds")
+                     + sensitivity_runs(a.sensitivity, OUT / "seeds"))
+        return seeds_report(cases, a.seeds, a.seeds_t2d, OUT / "seeds", argv, a.lbdem)
     names = [s for s in a.only.split(",") if s] or stems()
     quick_dir = ROOT / "inputs/paper/quick"
     if not a.report_only:

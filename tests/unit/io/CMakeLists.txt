@@ -38,11 +38,17 @@ if(LBDEM_SYSTEM_PYTHON AND LBDEM_WITH_COUPLING AND LBDEM_WITH_ANALYSIS)
   set_tests_properties(test_csv_columns PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
-# tools/paper_report.py --report-only on a synthetic run tree with the headers of
+# tools/paper_report.py --report-only (and --seeds) on synthetic run trees with the headers of
 # tools/csv_columns.json: every figure has data, every legend names its case, no verdict unmeasured
 if(LBDEM_SYSTEM_PYTHON)
   add_test(NAME test_paper_report
            COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_report.py
-                   ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/paper_report)
+                   ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/paper_report
+                   $<TARGET_FILE:lbdem>)
   set_tests_properties(test_paper_report PROPERTIES LABELS unit TIMEOUT 120)
+  # tools/seed_stats.py (the intervals and tests of the seed ensembles and of island_guard)
+  add_test(NAME test_seed_stats
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_seed_stats.py
+                   ${PROJECT_SOURCE_DIR}/tools)
+  set_tests_properties(test_seed_stats PROPERTIES LABELS unit TIMEOUT 60)
 endif()

@@ -6,9 +6,12 @@ against a real lbdem run. Asserts that every figure is written, that no axes is 
 every legend names its case (check_figure), that no verdict of the page is "not measured", and
 that the check refuses an empty axes, a figure with only a guide line, a curve that names no
 case, and a profiles.csv with the old lower-case names (the defect that left Figs. 8, 10 and 15
-empty).
+empty). Then --seeds on two synthetic seed trees: one whose sizes and frozen counts grow with
+φ and Re and whose C.4 clogs and seals its inlet in every seed (each verdict must read holds,
+"still rising" must not), one where every case is alike (must read does not hold); the steady
+reference read after the filling and lbdem check's flux balance beside it.
 
-usage: test_paper_report.py TOOLS_DIR WORK_DIR"""
+usage: test_paper_report.py TOOLS_DIR WORK_DIR [LBDEM]"""
 
 import json
 import math
@@ -193,6 +196,91 @@ try:
 except pr.EmptyFigureError as e:
     print(f"refused as it should (old column names): {e}")
 check(not (docs / "paper" / "old_names.png").exists(), "the refused figure is not written")
+
+
+
+# --- seed ensembles (--seeds N --report-only): docs/paper-seeds.md from a synthetic tree whose
+# trends are known, so each verdict can be asserted: sizes and frozen counts grow with φ and Re,
+# C.4 clogs and seals its inlet in every seed and no other case does; a second tree where every
+# case is alike must read "does not hold".
+def synthetic_seed_run(d, stem, seed, q, frozen, clog_t2d=None, ref=False):
+    d.mkdir(parents=True)
+    W, Uc = pr.H, pr.U[pr.letter(stem)]
+    T = (116.0 if pr.letter(stem) == "A" else 235.0) * W / Uc
+    t = np.linspace(0, T, 400)
+    td = t * Uc / W
+    rng = np.random.default_rng(seed)
+    n = 612.6 * (1 - np.exp(-td / 12.0)) + rng.normal(0, 3, len(t))
+    wall = np.full_like(t, 0.1 * frozen)
+    inj = 928.0 * t
+    delays = np.zeros_like(t)
+    if clog_t2d is not None:
+        after = td >= clog_t2d
+        n = np.where(after, 205.0 + seed, n)
+        wall = np.where(after, n, wall)
+        inj = np.where(after, 928.0 * clog_t2d * W / Uc, inj)
+        delays = np.where(after, 1000.0 * (td - clog_t2d), 0.0)
+    groups = ["particles", "particles_injection", "analysis"]
+    h = cc.series_columns(groups)
+    write_csv(d / "series.csv", h,
+              table(h, step=np.arange(len(t)), time=t, particles_n=n, analysis_n_tot=n,
+                    particles_frozen=np.minimum(td, 1.0) * frozen, particles_injected=inj,
+                    particles_inject_delays=delays))
+    h = cc.columns("aggregates.csv")
+    write_csv(d / "aggregates.csv", h, table(h, time=t, n_tot=n, wall_particles=wall))
+    if not ref:
+        h = cc.columns("crossings.csv")
+        rows = []
+        for p, x in enumerate([2.0, 4.0, 6.0]):
+            sz = np.arange(1, 21)
+            c = np.round(1000 * q ** (sz - 1))
+            rows += table(h, plane=[p] * 20, x_over_W=[x] * 20, size=sz,
+                          size_open=(sz == 20).astype(float), count=c, particles=c * sz)
+        write_csv(d / "crossings.csv", h, rows)
+    (d / "run.json").write_text(json.dumps({"status": "completed", "timings": {"wall_s": 60.0},
+                                            "results": {}}))
+
+
+def seed_tree(root, flat):
+    for stem in ("2d_A1", "2d_A4", "2d_C1", "2d_C4"):
+        ip, ire = "14".index(stem[-1]), "AC".index(stem[3])
+        for k in (1, 2, 3):
+            q = 0.3 + 0.004 * k + (0 if flat else 0.2 * ip + 0.1 * ire)
+            synthetic_seed_run(root / "seeds" / "full" / stem / f"s{k}", stem, k, q,
+                               frozen=(100 + k if flat else 5 + 40 * ip + k),
+                               clog_t2d=(150.0 + 5 * k if stem == "2d_C4" and not flat else None))
+    for fam in ("2d_A", "2d_C"):
+        for k in (1, 2, 3):
+            synthetic_seed_run(root / "seeds" / "ref" / fam / f"s{k}", fam + "1", k, 0, 0, ref=True)
+
+
+lbdem = sys.argv[3] if len(sys.argv) > 3 else "lbdem-not-given"
+for flat in (False, True):
+    root = work / ("seeds_flat" if flat else "seeds")
+    seed_tree(root / "out", flat)
+    pr.SAVED.clear()
+    rc = pr.main(["--seeds", "3", "--report-only", "--out-dir", str(root / "out"),
+                  "--docs-dir", str(root / "docs"), "--lbdem", lbdem])
+    check(rc == 0, f"paper_report --seeds exit {rc}")
+    page = (root / "docs" / "paper-seeds.md").read_text()
+    saved = {x["name"]: x for x in pr.SAVED}
+    for name in ("seeds_full_classes.png", "seeds_full_ntot.png", "seeds_reference.png"):
+        check(name in saved and (root / "docs" / "paper" / name).is_file(),
+              f"seeds ({'flat' if flat else 'trend'}): {name} checked and written")
+        check(f"paper/{name}" in page, f"the seeds page shows {name}")
+    want = "does not hold" if flat else "holds"
+    check(f"number-weighted **{want}**" in page, f"seeds finding 1 reads {want}")
+    check(f"frozen **{want}**" in page, f"seeds finding 2 reads {want}")
+    if not flat:
+        check('"C.4 clogs (and the others do not)": **holds**' in page, "seeds finding 3 reads holds")
+        check('still rises at the end" (the slope' in page and "): **does not hold**." in page,
+              "C.4's falling N̄_tot after the seal is not 'still rising'")
+        check("| 2D C.4 | " in page and "3 of 3 | " in page, "C.4's clogged and sealed seeds counted")
+    if lbdem != "lbdem-not-given":
+        check("| 2d_A | 612.6 |" in page, "the flux balance of lbdem check beside the reference")
+    m = [ln for ln in page.splitlines() if ln.startswith("| 2d_A |")]
+    ref = float(m[0].split("|")[4].split("±")[0]) if m else math.nan
+    check(abs(ref - 612.6) < 3, f"the steady reference count read after the filling: {ref}")
 
 print(f"test_paper_report: {len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
