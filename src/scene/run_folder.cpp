@@ -1,6 +1,8 @@
 // The run folder and the process's limits (run_folder.hpp).
 #include "run_folder.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -11,6 +13,8 @@
 #include <limits>
 #include <regex>
 #include <string>
+
+#include "lbdem/core/error.hpp"
 
 namespace lbdem::scene::detail {
 
@@ -65,6 +69,25 @@ std::string checkpoint_name_problem(const std::string& name) {
     return "must be a file name ending in \".h5\" (and not starting with \".\")";
   if (is_run_output(name)) return "is a file the run writes itself: choose another name";
   return {};
+}
+
+void lock_run_folder(const fs::path& dir) {
+  const fs::path path = dir / ".lbdem.lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) return;  // a folder we cannot lock is written unguarded (as before), not refused
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    std::string other;
+    if (std::ifstream in(path); in) std::getline(in, other);
+    ::close(fd);
+    throw RefusedError("another lbdem run is writing to '" + dir.string() + "'" +
+                       (other.empty() ? std::string() : " (pid " + other + ")") +
+                       ": give this run another --out folder, or wait for that one to end");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) == 0) {
+    [[maybe_unused]] const ssize_t n = ::write(fd, pid.data(), pid.size());  // for the message
+  }
+  // fd stays open (and the lock held) for the life of the process
 }
 
 std::vector<std::string> remove_stale_temporaries(const fs::path& dir) {

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Faults and bad input (issue 19): each defect a fault campaign found, reproduced first and
 then held — a full disk, a hang, memory, overflowing numbers, signals outside the time loop,
-checkpoint names, other runs in the folder, run.json's final status, a huge list of particles,
+checkpoint names, other runs in the folder (finished or live), run.json's final status, a huge list of particles,
 and the smaller ones. Each case runs the real binary.
 
     test_faults.py LBDEM REPO_ROOT WORKDIR [--only NAME]
@@ -358,6 +358,26 @@ def killed_runs_temporaries_are_cleaned(out):
     lbdem("run", A1, "--out", out, "--quiet", *SHORT, expect=0)
     check(not dead.exists() and not (out / "checkpoint.h5.tmp").exists(), "temporaries left")
     check(mine.exists(), "a file of the user's was removed")
+
+
+# A second run into the folder of a live run was not refused: the seed ensembles' tool started
+# two runs into one folder and both wrote series.csv and checkpoint.h5 (found in
+# tools/paper_report.py --seeds). The folder is locked for the life of a run.
+@case
+def second_run_into_a_live_runs_folder_is_refused(out):
+    p = subprocess.Popen([str(LBDEM), "run", A1, "--out", out / "r", "--quiet",
+                          "--set", "simulation.steps=100000000"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    wait_for(out / "r/run.json", p)
+    first = (out / "r/run.json").read_text()
+    q = lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT)
+    check(q.returncode == 3, f"exit {q.returncode}, expected 3 (refused)\n{q.stderr[-800:]}")
+    check("another lbdem run is writing" in q.stderr and f"pid {p.pid}" in q.stderr,
+          q.stderr[-800:])
+    check((out / "r/run.json").read_text() == first, "the live run's run.json was rewritten")
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=600)
+    lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT, expect=0)  # the lock went with it
 
 
 finish()
