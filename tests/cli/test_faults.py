@@ -368,15 +368,21 @@ def second_run_into_a_live_runs_folder_is_refused(out):
     p = subprocess.Popen([str(LBDEM), "run", A1, "--out", out / "r", "--quiet",
                           "--set", "simulation.steps=100000000"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
-    wait_for(out / "r/run.json", p)
-    first = (out / "r/run.json").read_text()
-    q = lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT)
-    check(q.returncode == 3, f"exit {q.returncode}, expected 3 (refused)\n{q.stderr[-800:]}")
-    check("another lbdem run is writing" in q.stderr and f"pid {p.pid}" in q.stderr,
-          q.stderr[-800:])
-    check((out / "r/run.json").read_text() == first, "the live run's run.json was rewritten")
-    p.send_signal(signal.SIGTERM)
-    p.communicate(timeout=600)
+    try:
+        wait_for(out / "r/run.json", p)
+        first = (out / "r/run.json").read_text()
+        q = lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT)
+        check(q.returncode == 3, f"exit {q.returncode}, expected 3 (refused)\n{q.stderr[-800:]}")
+        check("another lbdem run is writing" in q.stderr and f"pid {p.pid}" in q.stderr,
+              q.stderr[-800:])
+        check((out / "r/run.json").read_text() == first, "the live run's run.json was rewritten")
+    finally:
+        p.send_signal(signal.SIGTERM)
+        try:
+            p.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.communicate()
     lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT, expect=0)  # the lock went with it
 
 
