@@ -18,7 +18,7 @@ the paper's findings, one by one, and the stiffness-against-cost table.
 - --seeds N [--full CASES] [--seeds-t2d T] [--jobs J]: seed ensembles. Each case (default
   2d_A1,2d_A4,2d_C1,2d_C4; the full decks: the paper's stiffness) runs for seeds 1..N, to the
   full length or to t_2D = T, with one non-adhesive reference per family and seed (γ = 0, no
-  freeze wall, full length: past the filling time of the flux balance), J runs at a time; the
+  freeze wall, to t_2D = 90: past the filling time of the flux balance), J runs at a time; the
   2D findings 1–3 are judged from 95 % intervals over the seeds (tools/seed_stats.py) and
   written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/);
 - --reuse: keep runs whose run.json says "completed";  --report-only: run nothing;
@@ -808,6 +808,7 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
 
 # ----------------------------------------------------------------------------- seed ensembles
 SEED_CASES = "2d_A1,2d_A4,2d_C1,2d_C4"
+REF_T2D = 90.0  # the references' length: the filling time (68) and a steady window after it
 
 
 def deck_end_time(deck):
@@ -823,8 +824,8 @@ def seed_runs(cases, seeds, t2d, out):
     """(deck, out, sets) of every run of the seed ensembles, longest first: each case of
     `cases` (the full decks of inputs/paper/: the paper's stiffness) for seeds 1..N, ended at
     t_2D = t2d if given, and one non-adhesive reference per family and seed (the family's φ = 15
-    deck, γ = 0, no freeze wall) at the full length, which is past the filling time the flux
-    balance gives (reference_fill_t2d)."""
+    deck, γ = 0, no freeze wall) to t_2D = REF_T2D, past the filling time the flux balance
+    gives (reference_fill_t2d: 68 for the paper's channel)."""
     runs, refs = [], []
     for stem in cases:
         deck = ROOT / "inputs/paper" / f"{stem}.toml"
@@ -836,9 +837,11 @@ def seed_runs(cases, seeds, t2d, out):
                                 end + [f"simulation.seed={k}", "output.vtk=false"])))
     for fam in sorted({family(s) for s in cases}):
         deck = ROOT / "inputs/paper" / f"{fam}1.toml"
+        end = REF_T2D * (H if fam.startswith("2d") else TWO_R) / U[fam.split("_")[1][0]]
         for k in range(1, seeds + 1):
             refs.append((0, (deck, out / "ref" / fam / f"s{k}",
-                             NO_ADHESION_NO_FREEZE + [f"simulation.seed={k}", "output.vtk=false"])))
+                             NO_ADHESION_NO_FREEZE + [f"simulation.seed={k}", "output.vtk=false",
+                                                      f"simulation.end_time={end:.6g}"])))
     return [r for _, r in sorted(runs, key=lambda x: -x[0])] + [r for _, r in refs]
 
 
@@ -907,8 +910,10 @@ class Ensemble:
 
     def __init__(self, d, stem):
         self.stem = stem
-        self.runs = [Run(p, stem) for p in sorted(d.glob("s*"), key=lambda p: int(p.name[1:]))
-                     if (p / "run.json").exists()]
+        found = [Run(p, stem) for p in sorted(d.glob("s*"), key=lambda p: int(p.name[1:]))
+                 if (p / "run.json").exists()]
+        self.runs = [r for r in found if r.status == "completed"]  # what the statistics use
+        self.unfinished = [r for r in found if r.status != "completed"]
 
     def values(self, f):
         return [f(r) for r in self.runs]
@@ -990,7 +995,8 @@ def seeds_figures(ens, refs, fill, flux, label, base):
         figs.append(("Figs. 6/11 analogue: the size classes crossing x/H = 6, number- and "
                      "particle-weighted, mean and 95 % interval over the seeds",
                      savefig(fig, f"seeds_{label}_classes.png", base, stems_)))
-    groups = [(f"Re = {RE[k]}", [s for s in stems_ if letter(s) == k]) for k in "ABC"]
+    groups = [(f"Re = {RE[k]}", [s for s in stems_ if letter(s) == k and family(s) in refs])
+              for k in "ABC"]  # N̄_tot needs the family's steady reference
     groups = [(g, ss_) for g, ss_ in groups if ss_]
     if groups:
         fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.2), squeeze=False)
@@ -1061,8 +1067,8 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
     add("|---|---|---|---|---|")
     for stem, e in ens.items():
         walls = sorted(r.wall for r in e.runs)
-        done = sum(r.status == "completed" for r in e.runs)
-        add(f"| {case_label(stem)} | {done} of {len(e.runs)} | "
+        done = len(e.runs)
+        add(f"| {case_label(stem)} | {done} of {done + len(e.unfinished)} | "
             f"{fmtv(min((r.t_end_dimless() for r in e.runs), default=math.nan), '.1f')} | "
             f"{fmtv(walls[len(walls) // 2] if walls else math.nan, '.0f')} | "
             f"{ss.pm(*e.ci(lambda r: (crossing_classes(r) or {'n': math.nan})['n'])[:2], '.0f')} |")
@@ -1122,8 +1128,13 @@ def seeds_findings(ens, refs):
                 continue
             d, lo, hi, v = contrast(f, a, b)
             verdicts.append(v)
-            rows.append(f"| {name} | {fmtv(d, spec)} | [{fmtv(lo, spec)}, {fmtv(hi, spec)}] | {v} |")
-        return (["| contrast | increase | 95 % interval | reading |", "|---|---|---|---|"] + rows,
+            clog = "; ".join(f"{case_label(x)} clogged in {k} of {len(ens[x].runs)} seeds"
+                             for x in (a, b)
+                             for k in [sum(not math.isnan(clog_time(r)) for r in ens[x].runs)] if k)
+            rows.append(f"| {name} | {fmtv(d, spec)} | [{fmtv(lo, spec)}, {fmtv(hi, spec)}] | {v} | "
+                        f"{clog or '—'} |")
+        return (["| contrast | increase | 95 % interval | reading | clogged channels (their "
+                 "crossings stop at the clog) |", "|---|---|---|---|---|"] + rows,
                 ss.combine(verdicts))
 
     # 1. aggregates grow with φ and Re
@@ -1182,9 +1193,10 @@ def seeds_findings(ens, refs):
         ref = refs.get(family(stem), (math.nan, math.nan))
         rm, rh = ref[0], ref[1]
 
-        def ratio_ci(f):
+        def ratio_ci(f):  # the reference's own interval added in quadrature where it has one
             m, h, n = e.ci(f)
-            return m / rm, abs(m / rm) * math.hypot(h / m if m else 0, rh / rm)
+            return m / rm, abs(m / rm) * math.hypot(h / m if m else 0,
+                                                    rh / rm if math.isfinite(rh) else 0)
 
         def slope(r):
             tt, n = r.ntot()
@@ -1234,10 +1246,11 @@ coupling interval), run to {length} for seeds 1–{seeds} (`simulation.seed`: th
 positions and order), one thread per run, two runs side by side. Statistics start at t_2D =
 {start:g} (one flow-through). Every number is a mean over the seeds with its two-sided 95 %
 Student-t interval (`tools/seed_stats.py`); a contrast between two cases is Welch's interval of
-the difference of their means. A contrast reads **holds** when its interval lies above 0,
-**does not hold** when it lies below {margin:g} % of the lower case's mean (an increase that
-large is excluded), and **cannot tell** otherwise; a finding holds when every contrast holds
-and does not hold when one does not. This page covers the 2D cases run in seed ensembles so
+the difference of their means. A contrast reads **does not hold** when its interval lies
+below {margin:g} % of the lower case's mean (an increase that large is excluded), **holds**
+when it lies above 0 (and reaches that margin), and **cannot tell** otherwise; a finding holds
+when every contrast holds and does not hold when one does not. A contrast with a clogged
+channel says so: its crossings stop when the clog forms. This page covers the 2D cases run in seed ensembles so
 far; docs/paper-comparison.md keeps the single-seed matrix at E*/100, made with earlier
 builds.
 """
@@ -1245,15 +1258,15 @@ builds.
 SENS_INTRO = """Each reading runs the quick 2D A decks at the paper's E* (t_2D = 15, crossings
 counted from t_2D = 6), changing one thing: the cohesion law (SJKR as LIGGGHTS has it, `gran
 cohesion sjkr`: F = k·A while overlapping, no pull-off hysteresis, with k mapped from the
-paper's φ so that its largest pull equals full JKR's F_c = 3πγR*, docs/dem.md), the injection's
-cross-stream sampling (uniform instead of flux-weighted), or the stiffness (E*/100, where
-stiffness can matter: at φ = 15 and 150). Mean ± 95 % interval over the seeds.
+paper's φ so that its largest pull equals full JKR's F_c = 3πγR*, docs/dem.md), at φ = 15 and
+15 000. Mean ± 95 % interval over the seeds. (The injection's sampling and E* at φ = 15 and 150,
+the issue's other sensitivities, are not run yet.)
 """
 
 REF_INTRO = """N̄_tot = N_tot/N_tot,ref needs the count of the same channel without adhesion, at its
 steady state. The reference runs the family's φ = 15 deck with γ = 0 on particles and walls
 and without the freeze wall (which stands for adhesion to the wall: with it, the reference
-keeps collecting frozen particles and never settles), to the full length. Its steady count is
+keeps collecting frozen particles and never settles), to t_2D = 90. Its steady count is
 the mean over the window after the filling time the flux balance gives (the slowest injected
 particles, one radius from a wall, cross the channel in (L/H)/(6η(1−η)), η = r/H), beside
 `lbdem check`'s flux-balance prediction; the drift (slope × window / mean) shows whether that
@@ -1276,12 +1289,9 @@ count flat (a steady state) once the particles downstream of it have left."""
 # E* (t_2D = 15, statistics from t_2D = 6), each against the default reading.
 PAPER_E = "particles.effective_modulus=6.5e6"
 SENSITIVITIES = [
-    ("jkr", "full JKR (the default)", [PAPER_E], "1234"),
+    ("jkr", "full JKR (the default)", [PAPER_E], "14"),
     ("sjkr", "SJKR, LIGGGHTS's cohesion (k of the same largest pull)",
-     [PAPER_E, 'particles.contact.normal="sjkr"'], "1234"),
-    ("uniform", "full JKR, uniform injection", [PAPER_E, 'particles.inject.sampling="uniform"'],
-     "14"),
-    ("soft", "full JKR at E*/100 (the quick decks' stiffness)", [], "12"),
+     [PAPER_E, 'particles.contact.normal="sjkr"'], "14"),
 ]
 
 
@@ -1331,7 +1341,7 @@ def sensitivity_section(out):
             verdicts.append(f"- {label}: the mean size (number-weighted) from φ = {PHI[phis[0]]} to "
                             f"{PHI[phis[-1]]} changes by {fmtv(d)} [{fmtv(lo)}, {fmtv(hi)}]: "
                             f"grows with φ **{v}**.")
-    for key in ("sjkr", "uniform", "soft"):
+    for key in [x[0] for x in SENSITIVITIES[1:]]:
         for k in "1234":
             if (key, k) in ens and ("jkr", k) in ens:
                 d, lo, hi = ss.diff_ci(ens[("jkr", k)].values(mean), ens[(key, k)].values(mean))

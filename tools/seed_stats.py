@@ -8,9 +8,9 @@
 - welch_t(a, b, floor): |mean(b) − mean(a)| / its standard error, the guard's statistic;
 - wilson(k, n): a proportion over seeds and its 95 % Wilson interval;
 - fisher_greater(k1, n1, k2, n2): Fisher's exact one-sided p that k1/n1 exceeds k2/n2;
-- increase_verdict(lo, hi, margin): "holds" when the interval of an increase lies above 0,
-  "does not hold" when it lies below `margin` (an increase as large as the margin is excluded
-  at 95 %), "cannot tell" otherwise.
+- increase_verdict(lo, hi, margin): "does not hold" when the interval of an increase lies
+  below `margin` (an increase as large as the margin is excluded at 95 %), "holds" when it lies
+  above 0 (and reaches the margin), "cannot tell" otherwise.
 
 No SciPy: the t quantiles are tabulated (two-sided 95 %, from any statistics table) and
 interpolated (log t linear in 1/df), exact at the tabulated df and within 0.5 % between them
@@ -110,14 +110,15 @@ def fisher_greater(k1, n1, k2, n2):
 
 
 def increase_verdict(lo, hi, margin):
-    """From the 95 % interval [lo, hi] of an increase: HOLDS if lo > 0, FAILS if hi < margin
-    (an increase of `margin` or more excluded), UNCLEAR otherwise (or without an interval)."""
+    """From the 95 % interval [lo, hi] of an increase: FAILS if hi < margin (an increase of
+    `margin` or more is excluded: none, or one too small to count), HOLDS if lo > 0 (and the
+    interval reaches the margin), UNCLEAR otherwise (or without an interval)."""
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return UNCLEAR
-    if lo > 0:
-        return HOLDS
     if hi < margin:
         return FAILS
+    if lo > 0:
+        return HOLDS
     return UNCLEAR
 
 
@@ -139,9 +140,11 @@ def pm(m, h, spec=".3g"):
         return "—"
     if h is None or not math.isfinite(h):
         return format(m, spec)
-    if h == 0:
+    if h <= 1e-12 * max(abs(m), 1e-300):
         return format(m, spec) + " ± 0"
-    dec = min(8, max(0, 1 - math.floor(math.log10(abs(h)))))
+    dec = max(0, 1 - math.floor(math.log10(abs(h))))
+    if dec > 6:  # a tiny interval (round-off of a flat quantity): the mean as it is, h in %g
+        return f"{format(m, spec)} ± {h:.1g}"
     return f"{m:.{dec}f} ± {h:.{dec}f}"
 
 

@@ -68,6 +68,11 @@ close(ss.fisher_greater(1, 5, 1, 5), 1 - 1 * math.comb(8, 5) / math.comb(10, 5),
 check(ss.increase_verdict(0.1, 1.0, 0.5) == ss.HOLDS, "interval above 0: holds")
 check(ss.increase_verdict(-0.1, 0.3, 0.5) == ss.FAILS, "interval below the margin: does not hold")
 check(ss.increase_verdict(-0.1, 0.8, 0.5) == ss.UNCLEAR, "interval across the margin: cannot tell")
+check(ss.increase_verdict(0.1, 0.3, 0.5) == ss.FAILS,
+      "a real increase below the margin: does not hold (too small to count)")
+check(ss.increase_verdict(1e-18, 2e-18, 0.02) == ss.FAILS, "a flat count is not rising")
+check(ss.pm(0.0, 1e-18) == "0 ± 1e-18" and ss.pm(5.0, 1e-15) == "5 ± 0",
+      f"round-off intervals: {ss.pm(0.0, 1e-18)}, {ss.pm(5.0, 1e-15)}")
 check(ss.increase_verdict(math.nan, math.nan, 0.5) == ss.UNCLEAR, "no interval: cannot tell")
 check(ss.combine([ss.HOLDS, ss.HOLDS]) == ss.HOLDS and ss.combine([ss.HOLDS, ss.FAILS]) == ss.FAILS
       and ss.combine([ss.HOLDS, ss.UNCLEAR]) == ss.UNCLEAR, "a finding from its contrasts")
