@@ -983,10 +983,10 @@ def seeds_figures(ens, refs, fill, flux, label, base):
             for off, key, name in ((-0.2, "num", "% aggregates"), (0.2, "part", "% particles")):
                 ms = [ens[stem].ci(lambda r, c=c: (crossing_classes(r) or {key: {c: math.nan}})
                                    [key][c]) for c in labs]
-                ax.bar(x + off, [m[0] for m in ms], width=0.4, yerr=[m[1] for m in ms],
-                       capsize=2, label=name)
+                err = [m[1] if math.isfinite(m[1]) else 0.0 for m in ms]  # one seed: none
+                ax.bar(x + off, [m[0] for m in ms], width=0.4, yerr=err, capsize=2, label=name)
             ax.set_xticks(x, labs)
-            ax.set_title(f"{case_label(stem)}, φ = {phi(stem)}, {len(ens[stem].runs)} seeds",
+            ax.set_title(f"{case_label(stem)}, φ = {phi(stem)}, {len(ens[stem].runs)} seed{'s' if len(ens[stem].runs) != 1 else ''}",
                          fontsize=9)
             ax.set_xlabel("aggregate size N_c at x/H = 6")
             ax.set_yscale("log")
@@ -1023,7 +1023,7 @@ def seeds_figures(ens, refs, fill, flux, label, base):
             t, m, h = band(e, 1.0)
             stem = fam + "1"
             line, = ax.plot(t, m, label=f"{case_label(stem)} without adhesion, "
-                            f"{len(e.runs)} seeds")
+                            f"{len(e.runs)} seed{'s' if len(e.runs) != 1 else ''}")
             ax.fill_between(t, m - h, m + h, color=line.get_color(), alpha=0.25, lw=0, gid=BAND)
             ax.axhline(flux[fam], color="k", ls="--", lw=0.8, gid=REFERENCE,
                        label=f"flux balance {flux[fam]:.1f}")
@@ -1065,7 +1065,10 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
     add("| case | seeds completed | t_2D reached | wall s per run (median) | crossings at x/H = 6 "
         "per run |")
     add("|---|---|---|---|---|")
+    missing = [case_label(s_) for s_, e in ens.items() if not e.runs and not e.unfinished]
     for stem, e in ens.items():
+        if not e.runs and not e.unfinished:
+            continue
         walls = sorted(r.wall for r in e.runs)
         done = len(e.runs)
         add(f"| {case_label(stem)} | {done} of {done + len(e.unfinished)} | "
@@ -1073,6 +1076,8 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
             f"{fmtv(walls[len(walls) // 2] if walls else math.nan, '.0f')} | "
             f"{ss.pm(*e.ci(lambda r: (crossing_classes(r) or {'n': math.nan})['n'])[:2], '.0f')} |")
     add("")
+    if missing:
+        add(f"Not run yet: {', '.join(missing)} (its contrasts are left out).\n")
     add("## The steady reference\n")
     add(REF_INTRO)
     add("| family | flux balance (`lbdem check`) | filled from t_2D | steady N_tot,ref (mean over "
@@ -1121,6 +1126,8 @@ def seeds_findings(ens, refs):
                            col_[0], col_[-1]))
         return ps
 
+    unlike = set()  # contrasts with a channel clogged in at least half its seeds
+
     def contrast_table(f, spec, re_too=True):
         rows, verdicts = [], []
         for name, a, b in pairs():
@@ -1131,6 +1138,9 @@ def seeds_findings(ens, refs):
             clog = "; ".join(f"{case_label(x)} clogged in {k} of {len(ens[x].runs)} seeds"
                              for x in (a, b)
                              for k in [sum(not math.isnan(clog_time(r)) for r in ens[x].runs)] if k)
+            if any(2 * sum(not math.isnan(clog_time(r)) for r in ens[x].runs) >= len(ens[x].runs)
+                   for x in (a, b)):
+                unlike.add(name)
             rows.append(f"| {name} | {fmtv(d, spec)} | [{fmtv(lo, spec)}, {fmtv(hi, spec)}] | {v} | "
                         f"{clog or '—'} |")
         return (["| contrast | increase | 95 % interval | reading | clogged channels (their "
@@ -1160,7 +1170,11 @@ def seeds_findings(ens, refs):
     tab, v_part = contrast_table(lambda r: (crossing_classes(r) or {"mean_part": math.nan})
                                  ["mean_part"], ".3g")
     t += ["\nContrasts of the mean size (particle-weighted):\n"] + tab
-    t.append(f"\nVerdict: number-weighted **{v_num}**, particle-weighted **{v_part}**.\n")
+    t.append(f"\nVerdict: number-weighted **{v_num}**, particle-weighted **{v_part}**."
+             + (f" Not like for like: {', '.join(sorted(unlike))} compare(s) a channel clogged in "
+                "most seeds, whose crossings at x/H = 6 are only those before the clog, with a "
+                "flowing one; the paper's Re trend is not tested by them." if unlike else "")
+             + "\n")
     out.append("\n".join(t))
 
     # 2. wall deposition at high adhesion
