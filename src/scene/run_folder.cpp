@@ -71,7 +71,7 @@ std::string checkpoint_name_problem(const std::string& name) {
   return {};
 }
 
-void lock_run_folder(const fs::path& dir) {
+FolderLock::FolderLock(const fs::path& dir) {
   const fs::path path = dir / ".lbdem.lock";
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) return;  // a folder we cannot lock is written unguarded (as before), not refused
@@ -87,7 +87,11 @@ void lock_run_folder(const fs::path& dir) {
   if (::ftruncate(fd, 0) == 0) {
     [[maybe_unused]] const ssize_t n = ::write(fd, pid.data(), pid.size());  // for the message
   }
-  // fd stays open (and the lock held) for the life of the process
+  fd_ = fd;
+}
+
+FolderLock::~FolderLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the lock
 }
 
 std::vector<std::string> remove_stale_temporaries(const fs::path& dir) {

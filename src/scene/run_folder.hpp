@@ -20,12 +20,21 @@ bool is_run_output(const std::string& name);
 /// process left in `dir`; the live processes' are kept. Returns the names removed.
 std::vector<std::string> remove_stale_temporaries(const std::filesystem::path& dir);
 
-/// Hold `dir` for this process: an advisory lock (flock) on DIR/.lbdem.lock, with our pid in
-/// it, kept until the process ends (the kernel drops it when a run dies, so a killed run
-/// never leaves the folder locked). Throws RefusedError naming the folder and the other
-/// run's pid when a live lbdem process holds it: two runs writing one folder would interleave
-/// their tables and overwrite each other's checkpoints.
-void lock_run_folder(const std::filesystem::path& dir);
+/// Holds a run folder for one run: an advisory lock (flock) on DIR/.lbdem.lock, with the pid in
+/// it, released when the run ends (the object goes) or the process dies (the kernel drops it,
+/// so a killed run never leaves the folder locked). The constructor throws RefusedError naming
+/// the folder and the other run's pid when another run holds it: two runs writing one folder
+/// would interleave their tables and overwrite each other's checkpoints.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::filesystem::path& dir);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 /// Does `dir` hold the run.json of an lbdem run (an earlier run, before this one writes its own)?
 bool holds_lbdem_run(const std::filesystem::path& dir);

@@ -395,7 +395,7 @@ int run(const Deck& deck, const RunOptions& opt) {
   st.start_step = st.step = step0;
   const fs::path dir = opt.out_dir.empty() ? fs::path("out") / deck.source().stem() : opt.out_dir;
   fs::create_directories(dir);
-  detail::lock_run_folder(dir);  // before any file of ours is touched
+  const detail::FolderLock folder_lock(dir);  // before any file of ours is touched; for the run
   const fs::path ck_path = dir / deck.string("output.checkpoint_file");
   for (const std::string& f : detail::remove_stale_temporaries(dir))
     fmt::print(stderr, "lbdem: removed '{}' in {}: a temporary file of a process that was killed\n",
