@@ -1257,7 +1257,9 @@ def seeds_findings(ens, refs):
 SEEDS_INTRO = """Each case is the paper deck of `inputs/paper/` as it is (the paper's E* = 6.5 MPa
 and γ, today's contact integration: located JKR events, implicit aggregates, the automatic
 coupling interval), run to {length} for seeds 1–{seeds} (`simulation.seed`: the injection's
-positions and order), one thread per run, two runs side by side. Statistics start at t_2D =
+positions and order; the Runs table says how many seeds each case has), one thread per run,
+two runs side by side (up to six for part of the first campaign: each run's wall time is its
+run.json's, as measured). Statistics start at t_2D =
 {start:g} (one flow-through). Every number is a mean over the seeds with its two-sided 95 %
 Student-t interval (`tools/seed_stats.py`); a contrast between two cases is Welch's interval of
 the difference of their means. A contrast reads **does not hold** when its interval lies
