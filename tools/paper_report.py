@@ -44,6 +44,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -811,9 +812,9 @@ SEED_CASES = "2d_A1,2d_A4,2d_C1,2d_C4"
 REF_T2D = 90.0  # the references' length: the filling time (68) and a steady window after it
 
 
-def deck_end_time(deck):
-    return float([ln for ln in Path(deck).read_text().splitlines()
-                  if ln.startswith("end_time")][0].split("=")[1].split("#")[0])
+def read_deck(deck):
+    """The deck as TOML (tomllib): one reader for the values this tool takes from a deck."""
+    return tomllib.loads(Path(deck).read_text())
 
 
 def seed_label(t2d):
@@ -885,12 +886,8 @@ def reference_fill_t2d(deck):
     """t_2D by which the non-adhesive channel holds its steady count (flux balance): the slowest
     injected particles, centres one radius from a wall, move at u = 6U η(1 − η), η = r/H, and
     need (L/H)/(6 η (1 − η)) to cross the channel."""
-    txt = Path(deck).read_text()
-
-    def val(key):
-        return float([ln for ln in txt.splitlines() if ln.strip().startswith(key)][0]
-                     .split("=")[1].split("#")[0])
-    L, Hh, d = val("length"), val("height"), val("diameter")
+    t = read_deck(deck)
+    L, Hh, d = t["geometry"]["length"], t["geometry"]["height"], t["particles"]["diameter"]
     eta = d / 2 / Hh
     return (L / Hh) / (6 * eta * (1 - eta))
 
@@ -1425,8 +1422,8 @@ def main(argv=None):
             run_case(a.lbdem, ROOT / "inputs/paper" / f"{stem}.toml", OUT / "full" / stem, [],
                      a.threads, a.reuse)
         for stem in [s for s in a.full_quick.split(",") if s]:
-            full_end = [ln for ln in (ROOT / "inputs/paper" / f"{stem}.toml").read_text().splitlines()
-                        if ln.startswith("end_time")][0].split("=")[1].strip()
+            full_end = repr(read_deck(ROOT / "inputs/paper" / f"{stem}.toml")
+                            ["simulation"]["end_time"])
             run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "full_quick" / stem,
                      [f"simulation.end_time={full_end}"], a.threads, a.reuse)
             # N̄_tot is normalised by the quick reference's steady count (same deck without
