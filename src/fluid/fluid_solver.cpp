@@ -57,6 +57,9 @@ inline Index round_up(Index v, Index m) {
   return (v + m - 1) / m * m;
 }
 
+/// The two storages of the AA pattern's one lattice (see SolverImpl::slot).
+enum class Storage { kSwapped = 0, kPushed = 1 };
+
 template <class L, class T>
 class SolverImpl final : public Solver {
   static constexpr int Q = L::Q;
@@ -83,12 +86,11 @@ class SolverImpl final : public Solver {
     stride_ = round_up(ntot, XO) + 9 * XO;
     for (int i = 0; i < Q; ++i)
       off_[i] = L::c[i][0] + sx_ * L::c[i][1] + (D == 3 ? sy_ * L::c[i][2] : 0);
-    buf_ = std::make_unique<AlignedBuffer<T>>(std::size_t(2 * Q) * std::size_t(stride_));
-    a_ = buf_->data();
-    b_ = a_ + Index(Q) * stride_;
+    buf_ = std::make_unique<AlignedBuffer<T>>(std::size_t(Q) * std::size_t(stride_));
+    f_ = buf_->data();
     // first touch with the sweep's row partition
 #pragma omp parallel for schedule(static)
-    for (Index r = 0; r < 2 * Index(Q); ++r) std::memset(a_ + r * stride_, 0, stride_ * sizeof(T));
+    for (Index r = 0; r < Index(Q); ++r) std::memset(f_ + r * stride_, 0, stride_ * sizeof(T));
     porous_ = !s_.eps.empty();
     // tiny boxes (tests): thread start-up would cost more than the sweep; results do not
     // depend on the thread count either way
@@ -110,7 +112,8 @@ class SolverImpl final : public Solver {
   double memory_bytes() const override {
     return double(buf_->size()) * sizeof(T) + double(fluid_.size()) +
            (porous_ ? 3.0 * 8 * double(fluid_.size()) : 0.0) +
-           double(links_.size()) * sizeof(Link) + double(pdst_.size()) * 16;
+           double(links_[0].size() + links_[1].size()) * sizeof(Link) +
+           double(pdst_[0].size() + pdst_[1].size()) * 16;
   }
 
   void initialize(const std::function<void(int, int, int, double&, double*)>& init) override {
@@ -126,19 +129,17 @@ class SolverImpl final : public Solver {
                                            : 1.0;
       equilibrium<L>(rho, u, inv_eps, feq);
       const Index n = node(i, j, k);
-      for (int q = 0; q < Q; ++q) {
-        a_[q * stride_ + n] = T(feq[q] - L::w[q]);
-        b_[q * stride_ + n] = a_[q * stride_ + n];
-      }
+      for (int q = 0; q < Q; ++q) f_[slot(cur_, q, n)] = T(feq[q] - L::w[q]);
     }
-    fill_slots(a_);
+    fill_slots(cur_);
   }
 
   void step() override {
-    (this->*sweep_)();
-    open_boundaries(b_);
-    std::swap(a_, b_);
-    fill_slots(a_);
+    const Storage next = cur_ == Storage::kSwapped ? Storage::kPushed : Storage::kSwapped;
+    (this->*sweep_[int(next)])();
+    open_boundaries(next);
+    cur_ = next;
+    fill_slots(cur_);
   }
 
   void macroscopic(std::vector<double>& rho, std::vector<double>& u) const override {
@@ -169,7 +170,7 @@ class SolverImpl final : public Solver {
         if (!fluid_[r * nx_ + x]) continue;
         const Index n = node(x, j, k);
         double m = 0.0;  // δρ = Σ f̃_i
-        for (int q = 0; q < Q; ++q) m += double(a_[q * stride_ + n]);
+        for (int q = 0; q < Q; ++q) m += double(f_[slot(cur_, q, n)]);
         s += m;
       }
       part[r] = s;
@@ -190,7 +191,7 @@ class SolverImpl final : public Solver {
         if (!fluid_[r * nx_ + x]) continue;
         const Index n = node(x, j, k);
         for (int q = 1; q < Q; ++q) {  // f̃ = f − w: Σ w c = 0, so f̃ carries all of Σ f c
-          const double f = double(a_[q * stride_ + n]);
+          const double f = double(f_[slot(cur_, q, n)]);
           for (int a = 0; a < D; ++a) s[a] += f * L::c[q][a];
         }
       }
@@ -212,7 +213,7 @@ class SolverImpl final : public Solver {
         if (!fluid_[r * nx_ + x]) continue;
         const Index n = node(x, j, k);
         double f[Q], rho, jx, jy, jz;
-        for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + n]) + L::w[q];
+        for (int q = 0; q < Q; ++q) f[q] = double(f_[slot(cur_, q, n)]) + L::w[q];
         moments<L>(f, rho, jx, jy, jz);
         const double u = std::sqrt(jx * jx + jy * jy + jz * jz) / rho;
         if (!std::isfinite(rho) || !std::isfinite(u) || std::abs(rho - 1) > rho_bound ||
@@ -234,7 +235,7 @@ class SolverImpl final : public Solver {
     for (Index bi = 0; bi < nbox; ++bi) {
       const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
       const Index n = node(i, j, k);
-      for (int q = 0; q < Q; ++q) f[std::size_t(q * nbox + bi)] = double(a_[q * stride_ + n]);
+      for (int q = 0; q < Q; ++q) f[std::size_t(q * nbox + bi)] = double(f_[slot(cur_, q, n)]);
     }
   }
 
@@ -247,9 +248,9 @@ class SolverImpl final : public Solver {
     for (Index bi = 0; bi < nbox; ++bi) {
       const int i = int(bi % nx_), j = int((bi / nx_) % ny_), k = int(bi / (Index(nx_) * ny_));
       const Index n = node(i, j, k);
-      for (int q = 0; q < Q; ++q) a_[q * stride_ + n] = T(f[std::size_t(q * nbox + bi)]);
+      for (int q = 0; q < Q; ++q) f_[slot(cur_, q, n)] = T(f[std::size_t(q * nbox + bi)]);
     }
-    fill_slots(a_);
+    fill_slots(cur_);
   }
 
   std::uint64_t fingerprint() const override {
@@ -259,7 +260,7 @@ class SolverImpl final : public Solver {
         for (int i = 0; i < nx_; ++i) {
           if (!fluid_[box(i, j, k)]) continue;
           for (int q = 0; q < Q; ++q) {
-            const T v = a_[q * stride_ + node(i, j, k)];
+            const T v = f_[slot(cur_, q, node(i, j, k))];
             unsigned char bytes[sizeof(T)];
             std::memcpy(bytes, &v, sizeof(T));
             for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
@@ -273,10 +274,27 @@ class SolverImpl final : public Solver {
     Index dst, a, b;
     double ca, cb;
   };
+  /// Population q of node n (its post-collision value f*_q(n)) before it has an address.
+  struct Ref {
+    int q;
+    Index n;
+  };
+  struct RefLink {
+    Ref dst, a, b;
+    double ca, cb;
+  };
   struct OpenNode {
     Index node, inner;
     std::array<double, 3> u;
   };
+
+  /// Where f*_r(x), the post-collision population r of node x, lies in storage s (AA pattern,
+  /// Bailey et al. 2009): kSwapped (after the in-place step) in slot opp(r) of x itself,
+  /// kPushed (after the pushing step) in slot r of x + c_r, where node x + c_r pulls it from.
+  Index slot(Storage s, int r, Index x) const {
+    return s == Storage::kSwapped ? Index(L::opp[r]) * stride_ + x
+                                  : Index(r) * stride_ + x + off_[r];
+  }
 
   Index node(int i, int j, int k) const {
     return Index(i + XO) + sx_ * Index(j + 1) + (D == 3 ? sy_ * Index(k + 1) : 0);
@@ -334,6 +352,8 @@ class SolverImpl final : public Solver {
 
   void build_links() {
     const bool any_solid = !s_.solid.empty();
+    std::vector<std::array<Ref, 2>> image_;  // (slot pulled, its periodic image)
+    std::vector<RefLink> wall_;
     for (int k = 0; k < nz_; ++k)
       for (int j = 0; j < ny_; ++j)
         for (int i = 0; i < nx_; ++i) {
@@ -346,15 +366,15 @@ class SolverImpl final : public Solver {
             int wi = 0, wj = 0, wk = 0;
             const int si = i - L::c[q][0], sj = j - L::c[q][1], sk = k - L::c[q][2];
             const Source src = classify(si, sj, sk, wi, wj, wk);
-            const Index dst = Index(q) * stride_ + x - off_[q];
+            // the slot node x pulls f_q from: f*_q at the upstream (ghost or solid) node
+            const Ref dst{q, x - off_[q]};
             if (src == Source::kImage) {
-              pdst_.push_back(dst);
-              psrc_.push_back(Index(q) * stride_ + node(wi, wj, wk));
+              image_.push_back({dst, Ref{q, node(wi, wj, wk)}});
             } else if (src == Source::kWall) {
               // link from x along p = opp(q) into the wall: f_q(x, t+1) from Bouzidi/BB
               const int p = L::opp[q];
               double qw = s_.wall_q ? s_.wall_q(i, j, k, p) : 0.5;
-              Link l{dst, Index(p) * stride_ + x, Index(p) * stride_ + x, 1.0, 0.0};
+              RefLink l{dst, Ref{p, x}, Ref{p, x}, 1.0, 0.0};
               const BouzidiCoefficients bz = bouzidi(qw);
               if (qw != 0.5 && bz.uses_upstream) {
                 // needs f_p*(x − c_p) = f_p*(x + c_q): a fluid node
@@ -363,15 +383,15 @@ class SolverImpl final : public Solver {
                     classify(i + L::c[q][0], j + L::c[q][1], k + L::c[q][2], bi, bj, bk);
                 if (s2 == Source::kFluid || s2 == Source::kImage) {
                   l.ca = bz.ca;
-                  l.b = Index(p) * stride_ + node(bi, bj, bk);
+                  l.b = Ref{p, node(bi, bj, bk)};
                   l.cb = bz.cb;
                 }  // else: halfway bounce-back fallback (thin gap)
               } else if (qw != 0.5) {
                 l.ca = bz.ca;
-                l.b = Index(q) * stride_ + x;
+                l.b = Ref{q, x};
                 l.cb = bz.cb;
               }
-              links_.push_back(l);
+              wall_.push_back(l);
             }
           }
         }
@@ -387,14 +407,26 @@ class SolverImpl final : public Solver {
             outlet_.push_back({node(nx_ - 1, j, k), node(nx_ - 2, j, k), {0, 0, 0}});
         }
     }
+    // the same lists in each storage's addresses
+    for (int s = 0; s < 2; ++s) {
+      const auto st = Storage(s);
+      const auto at = [&](const Ref& r) { return slot(st, r.q, r.n); };
+      for (const auto& [d, src] : image_) {
+        pdst_[s].push_back(at(d));
+        psrc_[s].push_back(at(src));
+      }
+      for (const RefLink& l : wall_) links_[s].push_back({at(l.dst), at(l.a), at(l.b), l.ca, l.cb});
+    }
   }
 
-  /// Fill the ghost/solid slots that fluid nodes pull (physics.md §2.5).
-  void fill_slots(T* A) const {
-    const Index np = Index(pdst_.size()), nl = Index(links_.size());
-    const Index* pd = pdst_.data();
-    const Index* ps = psrc_.data();
-    const Link* lk = links_.data();
+  /// Fill the ghost/solid slots that fluid nodes pull (physics.md §2.5), in storage s.
+  void fill_slots(Storage s) const {
+    T* A = f_;
+    const int si = int(s);
+    const Index np = Index(pdst_[si].size()), nl = Index(links_[si].size());
+    const Index* pd = pdst_[si].data();
+    const Index* ps = psrc_[si].data();
+    const Link* lk = links_[si].data();
 #pragma omp parallel if (parallel_)
     {
 #pragma omp for schedule(static) nowait
@@ -410,17 +442,18 @@ class SolverImpl final : public Solver {
 
   /// Non-equilibrium extrapolation [GZS02b] on the open ends, post-collision form:
   /// f*(x_b) = f^eq(ρ_b, u_b) + [f* − f^eq](x_b + n).
-  void open_boundaries(T* B) const {
+  void open_boundaries(Storage s) const {
     if (!s_.open_x) return;
+    T* B = f_;
     const Index ni = Index(inlet_.size()), no = Index(outlet_.size());
 #pragma omp parallel for schedule(static) if (parallel_)
     for (Index t = 0; t < ni + no; ++t) {
       const bool in = t < ni;
       const OpenNode& o = in ? inlet_[t] : outlet_[t - ni];
       double f1[Q], fb[Q];
-      for (int q = 0; q < Q; ++q) f1[q] = double(B[q * stride_ + o.inner]) + L::w[q];
+      for (int q = 0; q < Q; ++q) f1[q] = double(B[slot(s, q, o.inner)]) + L::w[q];
       neq_extrapolation<L>(f1, s_.G.data(), in, o.u.data(), s_.rho_out, fb);
-      for (int q = 0; q < Q; ++q) B[q * stride_ + o.node] = T(fb[q] - L::w[q]);
+      for (int q = 0; q < Q; ++q) B[slot(s, q, o.node)] = T(fb[q] - L::w[q]);
     }
   }
 
@@ -452,9 +485,10 @@ class SolverImpl final : public Solver {
   }
 
   /// One SIMD group (V = simd::VecD, W cells) or one cell (V = double) at offset x of a chunk.
+  /// s[q] points at the slots f_q is pulled from; in either AA storage f*_q goes to the slot
+  /// f_q̄ came from (s[q̄]), so one pointer per population serves both.
   template <class Coll, Feature kF, bool kNT, class V>
-  static inline __attribute__((always_inline)) void cell_group(const T* const* s, T* const* d,
-                                                               int x, const Coll& coll,
+  static inline __attribute__((always_inline)) void cell_group(T* const* s, int x, const Coll& coll,
                                                                const double* g, const Aux& aux) {
     if constexpr (std::is_same_v<Coll, Trt>) {
       const PorousCell<V> p = load_cell<kF, V>(aux, x);
@@ -464,9 +498,9 @@ class SolverImpl final : public Solver {
       auto st = [&](auto qc, V v) __attribute__((always_inline)) {
         constexpr int q = decltype(qc)::value;
         if constexpr (kNT && !std::is_same_v<V, double>)
-          simd::stream(d[q] + x, v);
+          simd::stream(s[L::opp[q]] + x, v);
         else
-          simd::store(d[q] + x, v);
+          simd::store(s[L::opp[q]] + x, v);
       };
       collide_trt_pairs<L, kF, V>(ld, st, coll, g, p);
       return;
@@ -481,31 +515,26 @@ class SolverImpl final : public Solver {
     static_for<Q>([&](auto ic) {
       constexpr int q = decltype(ic)::value;
       if constexpr (kNT && !std::is_same_v<V, double>)
-        simd::stream(d[q] + x, fo[q]);
+        simd::stream(s[L::opp[q]] + x, fo[q]);
       else
-        simd::store(d[q] + x, fo[q]);
+        simd::store(s[L::opp[q]] + x, fo[q]);
     });
   }
 
   /// The branch-free inner loop over one row chunk: W cells at a time with explicit SIMD
   /// (GCC vector extensions), then a scalar tail.
   template <class Coll, Feature kF, bool kNT>
-  __attribute__((flatten)) static void chunk_kernel(const T* const* src, T* const* dst, int n,
-                                                    const Coll coll, const double* G,
-                                                    const Aux aux) {
+  __attribute__((flatten)) static void chunk_kernel(T* const* pull, int n, const Coll coll,
+                                                    const double* G, const Aux aux) {
     constexpr int W = simd::kWidth;
     // local copy: the streaming stores could alias G[] (and the pointer arrays), which would
     // force the compiler to reload and re-derive the force terms in every iteration
     const double g[3] = {G[0], G[1], G[2]};
-    const T* s[Q];
-    T* d[Q];
-    for (int q = 0; q < Q; ++q) {
-      s[q] = src[q];
-      d[q] = dst[q];
-    }
+    T* s[Q];
+    for (int q = 0; q < Q; ++q) s[q] = pull[q];
     int x = 0;
-    for (; x + W <= n; x += W) cell_group<Coll, kF, kNT, simd::VecD>(s, d, x, coll, g, aux);
-    for (; x < n; ++x) cell_group<Coll, kF, kNT, double>(s, d, x, coll, g, aux);
+    for (; x + W <= n; x += W) cell_group<Coll, kF, kNT, simd::VecD>(s, x, coll, g, aux);
+    for (; x < n; ++x) cell_group<Coll, kF, kNT, double>(s, x, coll, g, aux);
   }
 
   /// The coefficient rows of the current feature (the coupled fields are re-read every step:
@@ -522,10 +551,16 @@ class SolverImpl final : public Solver {
     return a;
   }
 
-  template <class Coll, Feature kF, bool kNT>
+  /// One step of the AA pattern: reads the state in storage cur_, writes storage `To` in the
+  /// same lattice. Every slot a node reads is one it writes (its own, or its neighbours' that
+  /// only it reads), so the update is in place and free of races between nodes; within a cell
+  /// each population pair is loaded before it is stored (collide_trt_pairs, collide). No
+  /// __restrict: reads and writes share the one buffer.
+  template <class Coll, Feature kF, bool kNT, Storage To>
   void sweep_impl() {
-    const T* __restrict A = a_;
-    T* __restrict B = b_;
+    static_assert(!kNT || To == Storage::kSwapped, "streaming stores need the aligned writes");
+    constexpr Storage From = To == Storage::kSwapped ? Storage::kPushed : Storage::kSwapped;
+    T* const F = f_;
     const Index rows = Index(rows_.size());
     const int* row_list = rows_.data();
     const double G[3] = {s_.G[0], s_.G[1], s_.G[2]};
@@ -540,13 +575,9 @@ class SolverImpl final : public Solver {
         const Index base = node(0, j, k);
         for (int x0 = 0; x0 < nx_; x0 += kChunk) {
           const int n = std::min(kChunk, nx_ - x0);
-          const T* src[Q];
-          T* dst[Q];
-          for (int q = 0; q < Q; ++q) {
-            src[q] = A + q * stride_ + base + x0 - off_[q];
-            dst[q] = B + q * stride_ + base + x0;
-          }
-          chunk_kernel<Coll, kF, kNT>(src, dst, n, coll, G, aux.at(r * nx_ + x0));
+          T* pull[Q];  // f_q(x) = f*_q(x − c_q); f*_q(x) goes to pull[q̄] (cell_group)
+          for (int q = 0; q < Q; ++q) pull[q] = F + slot(From, q, base + x0 - off_[q]);
+          chunk_kernel<Coll, kF, kNT>(pull, n, coll, G, aux.at(r * nx_ + x0));
         }
       }
 #ifdef __AVX__
@@ -573,7 +604,7 @@ class SolverImpl final : public Solver {
       const int j = int(r % ny_), k = int(r / ny_);
       const Index b0 = r * nx_, n0 = node(0, j, k);
       const T* src[Q];
-      for (int q = 0; q < Q; ++q) src[q] = a_ + q * stride_ + n0 - off_[q];
+      for (int q = 0; q < Q; ++q) src[q] = f_ + slot(cur_, q, n0 - off_[q]);
       const Aux ax = aux.at(b0);
       const std::uint8_t* fl = fluid_.data() + b0;
       double* rr = rho.data() + b0;
@@ -607,7 +638,7 @@ class SolverImpl final : public Solver {
     for (const auto* list : {&inlet_, &outlet_})
       for (const OpenNode& o : *list) {
         double f[Q], r, j[3];
-        for (int q = 0; q < Q; ++q) f[q] = double(a_[q * stride_ + o.node]) + L::w[q];
+        for (int q = 0; q < Q; ++q) f[q] = double(f_[slot(cur_, q, o.node)]) + L::w[q];
         moments<L>(f, r, j[0], j[1], j[2]);
         // node index → box index
         const Index rel = o.node - node(0, 0, 0);
@@ -630,10 +661,12 @@ class SolverImpl final : public Solver {
 
   template <class Coll, Feature kF>
   void select_nt() {
+    // streaming stores only in the in-place step (its writes are aligned, the pushed ones not)
     if (s_.nontemporal)
-      sweep_ = &SolverImpl::sweep_impl<Coll, kF, true>;
+      sweep_[int(Storage::kSwapped)] = &SolverImpl::sweep_impl<Coll, kF, true, Storage::kSwapped>;
     else
-      sweep_ = &SolverImpl::sweep_impl<Coll, kF, false>;
+      sweep_[int(Storage::kSwapped)] = &SolverImpl::sweep_impl<Coll, kF, false, Storage::kSwapped>;
+    sweep_[int(Storage::kPushed)] = &SolverImpl::sweep_impl<Coll, kF, false, Storage::kPushed>;
   }
   template <class Coll>
   void select_feature() {
@@ -670,8 +703,9 @@ class SolverImpl final : public Solver {
   Index sx_ = 0, sy_ = 0, ny_p_ = 0, nz_p_ = 0, stride_ = 0;
   std::array<Index, Q> off_{};
   std::unique_ptr<AlignedBuffer<T>> buf_;
-  T* a_ = nullptr;  ///< current state: post-collision populations, pull slots filled
-  T* b_ = nullptr;  ///< next state
+  T* f_ =
+      nullptr;  ///< the one lattice: post-collision populations in storage cur_, pull slots filled
+  Storage cur_ = Storage::kSwapped;
   bool porous_ = false;
   bool parallel_ = true;
   Feature feature_ = Feature::kPlain;
@@ -680,11 +714,11 @@ class SolverImpl final : public Solver {
   std::vector<std::uint8_t> fluid_;
   std::vector<int> rows_;  ///< rows (j + ny·k) the sweep updates
   Index n_fluid_ = 0;
-  std::vector<Index> pdst_, psrc_;
-  std::vector<Link> links_;
+  std::vector<Index> pdst_[2], psrc_[2];  ///< periodic copies, per storage
+  std::vector<Link> links_[2];            ///< bounce-back / Bouzidi links, per storage
   std::vector<OpenNode> inlet_, outlet_;
   using SweepFn = void (SolverImpl::*)();
-  SweepFn sweep_ = nullptr;
+  SweepFn sweep_[2] = {nullptr, nullptr};  ///< the step that writes storage 0 / 1
 };
 
 }  // namespace

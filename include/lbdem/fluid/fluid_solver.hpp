@@ -1,14 +1,20 @@
 // FluidSolver<L, T>: the lattice Boltzmann solver on a box of nodes (lattice units).
 //
-// Storage: structure of arrays, two lattices (A/B), each population a padded array with one
-// ghost layer; rows are 32-byte aligned so the fused pull stream–collide sweep writes with
-// non-temporal stores (no write-allocate traffic). Populations are stored as f_i − w_i
+// Storage: structure of arrays, one lattice (the AA pattern, Bailey et al. 2009), each
+// population a padded array with one ghost layer; rows are 64-byte aligned. Steps alternate:
+// the in-place step reads each node's own slots and writes its post-collision populations
+// back swapped (f*_i into slot ī; streaming stores where enabled); the pushing step pulls
+// from the neighbours' swapped slots and pushes f*_i into slot i of x + c_i. Either way each
+// slot is read and written by one node only, so a step moves 2·Q values per node (half the
+// memory of two lattices, no write-allocate traffic). Populations are stored as f_i − w_i
 // (so that single precision keeps its digits at u ~ 1e-3).
 //
-// A step: sweep (pull from A, collide, write B; branch-free over every node of the box) →
-// non-equilibrium-extrapolation inlet/outlet nodes (post-pass on B) → swap → fill the ghost
-// and solid slots that fluid nodes will pull next (periodic copies, bounce-back, Bouzidi) from
-// precomputed link lists (physics.md §2.5). The bulk kernel never branches on boundaries.
+// A step: sweep (collide every node of the box, branch-free) → non-equilibrium-extrapolation
+// inlet/outlet nodes (post-pass) → fill the ghost and solid slots that fluid nodes will pull
+// next (periodic copies, bounce-back, Bouzidi) from precomputed link lists, one list per
+// storage (physics.md §2.5). The bulk kernel never branches on boundaries. The arithmetic per
+// cell is the same in both storages (and as with two lattices), so results are bitwise the
+// same on any thread count and across a checkpoint.
 #pragma once
 #include <array>
 #include <cstdint>
