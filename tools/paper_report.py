@@ -21,7 +21,8 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   freeze wall, to t_2D = 90: past the filling time of the flux balance), J runs at a time; the
   2D findings 1–3 are judged from 95 % intervals over the seeds (tools/seed_stats.py) and
   written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/);
-- --reuse: keep runs whose run.json says "completed";  --report-only: run nothing;
+- --reuse: keep runs whose run.json says "completed" and continue interrupted ones from their
+  checkpoints (in their own folders);  --report-only: run nothing;
 - --out-dir, --docs-dir: where the runs are and where the page and its figures go (the unit
   test tests/unit/io/test_paper_report.py points them at a synthetic run tree).
 
@@ -123,20 +124,32 @@ def letter(stem):
 
 
 def run_case(lbdem, deck, out, sets, threads, reuse):
+    """Run one case into `out`. With reuse, a completed run is kept and an interrupted one
+    (stopped by a signal, a time limit or the end of a session: run.json "interrupted" with its
+    checkpoint) goes on from its checkpoint in its own folder, so a long campaign can span
+    sessions; anything else runs from the start."""
     rj = out / "run.json"
+    restart = None
     if reuse and rj.exists():
         try:
-            if json.loads(rj.read_text()).get("status") == "completed":
-                return
+            status = json.loads(rj.read_text()).get("status")
         except json.JSONDecodeError:
-            pass
+            status = None
+        if status == "completed":
+            return
+        if status == "interrupted" and (out / "checkpoint.h5").exists():
+            restart = out / "checkpoint.h5"
     out.mkdir(parents=True, exist_ok=True)
     cmd = [str(lbdem), "run", str(deck), "--out", str(out), "--threads", str(threads), "--quiet"]
+    if restart is not None:
+        cmd += ["--restart", str(restart)]
     for s in sets:
         cmd += ["--set", s]
     print("run:", " ".join(cmd[2:]), flush=True)
     p = subprocess.run(cmd, capture_output=True, text=True)
-    (out / "stdout.txt").write_text(p.stdout + p.stderr)
+    # a continuation adds to the first part's log
+    with open(out / "stdout.txt", "a" if restart is not None else "w") as f:
+        f.write(p.stdout + p.stderr)
     if p.returncode != 0:
         print(f"  exit {p.returncode}: {(p.stdout + p.stderr)[-1500:]}", flush=True)
 

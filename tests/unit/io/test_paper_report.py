@@ -9,7 +9,8 @@ case, and a profiles.csv with the old lower-case names (the defect that left Fig
 empty). Then --seeds on two synthetic seed trees: one whose sizes and frozen counts grow with
 φ and Re and whose C.4 clogs and seals its inlet in every seed (each verdict must read holds,
 "still rising" must not), one where every case is alike (must read does not hold); the steady
-reference read after the filling and lbdem check's flux balance beside it.
+reference read after the filling and lbdem check's flux balance beside it. Last, --reuse:
+completed runs kept, interrupted ones continued from their checkpoints (a stand-in binary).
 
 usage: test_paper_report.py TOOLS_DIR WORK_DIR [LBDEM]"""
 
@@ -281,6 +282,30 @@ for flat in (False, True):
     m = [ln for ln in page.splitlines() if ln.startswith("| 2d_A |")]
     ref = float(m[0].split("|")[4].split("±")[0]) if m else math.nan
     check(abs(ref - 612.6) < 3, f"the steady reference count read after the filling: {ref}")
+
+# --reuse across sessions: a completed run is kept, an interrupted one with its checkpoint goes
+# on from it in its own folder, anything else starts again (a stand-in binary records its
+# command line).
+fake = work / "fake_lbdem"
+fake.write_text('#!/bin/sh\necho "$@" >> "$(dirname "$0")/calls.txt"\n')
+fake.chmod(0o755)
+cases = {"done": ("completed", True), "stopped": ("interrupted", True),
+         "stopped_no_ck": ("interrupted", False), "failed": ("failed: NaN", True), "new": None}
+for name, st in cases.items():
+    d = work / "reuse" / name
+    d.mkdir(parents=True)
+    if st:
+        (d / "run.json").write_text(json.dumps({"status": st[0]}))
+        if st[1]:
+            (d / "checkpoint.h5").write_text("")
+    pr.run_case(fake, Path("deck.toml"), d, ["a.b=1"], 1, reuse=True)
+calls = (work / "calls.txt").read_text().splitlines()
+by = {name: [c for c in calls if f"/reuse/{name} " in c] for name in cases}
+check(by["done"] == [], "a completed run is not run again")
+check(len(by["stopped"]) == 1 and f"--restart {work}/reuse/stopped/checkpoint.h5" in by["stopped"][0]
+      and "--set a.b=1" in by["stopped"][0], f"an interrupted run continues: {by['stopped']}")
+for name in ("stopped_no_ck", "failed", "new"):
+    check(len(by[name]) == 1 and "--restart" not in by[name][0], f"{name} runs from the start")
 
 print(f"test_paper_report: {len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
