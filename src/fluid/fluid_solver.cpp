@@ -113,7 +113,7 @@ class SolverImpl final : public Solver {
     return double(buf_->size()) * sizeof(T) + double(fluid_.size()) +
            (porous_ ? 3.0 * 8 * double(fluid_.size()) : 0.0) +
            double(links_[0].size() + links_[1].size()) * sizeof(Link) +
-           double(pdst_[0].size() + pdst_[1].size()) * 16;
+           double(copies_[0].size() + copies_[1].size()) * sizeof(Copy);
   }
 
   void initialize(const std::function<void(int, int, int, double&, double*)>& init) override {
@@ -270,9 +270,17 @@ class SolverImpl final : public Solver {
   }
 
  private:
+  /// A run of `len` slots filled as A[dst + l] = ca·A[a + l] + cb·A[b + l] (a link list
+  /// merged where consecutive links have consecutive addresses and equal coefficients: a
+  /// straight wall's links along a row, a pipe's along its axis).
   struct Link {
     Index dst, a, b;
     double ca, cb;
+    Index len;
+  };
+  /// A run of periodic copies A[dst + l] = A[src + l] (a face's row, or one slot).
+  struct Copy {
+    Index dst, src, len;
   };
   /// Population q of node n (its post-collision value f*_q(n)) before it has an address.
   struct Ref {
@@ -411,11 +419,30 @@ class SolverImpl final : public Solver {
     for (int s = 0; s < 2; ++s) {
       const auto st = Storage(s);
       const auto at = [&](const Ref& r) { return slot(st, r.q, r.n); };
-      for (const auto& [d, src] : image_) {
-        pdst_[s].push_back(at(d));
-        psrc_[s].push_back(at(src));
+      std::vector<Copy> c;
+      for (const auto& [d, src] : image_) c.push_back({at(d), at(src), 1});
+      std::vector<Link> w;
+      for (const RefLink& l : wall_) w.push_back({at(l.dst), at(l.a), at(l.b), l.ca, l.cb, 1});
+      // Every destination is filled once and is no other fill's source (each slot has one
+      // upstream node), so the order is free: sorted by address and merged into runs.
+      const auto by_dst = [](const auto& x, const auto& y) { return x.dst < y.dst; };
+      std::sort(c.begin(), c.end(), by_dst);
+      std::sort(w.begin(), w.end(), by_dst);
+      for (const Copy& x : c) {
+        Copy* r = copies_[s].empty() ? nullptr : &copies_[s].back();
+        if (r && x.dst == r->dst + r->len && x.src == r->src + r->len)
+          ++r->len;
+        else
+          copies_[s].push_back(x);
       }
-      for (const RefLink& l : wall_) links_[s].push_back({at(l.dst), at(l.a), at(l.b), l.ca, l.cb});
+      for (const Link& x : w) {
+        Link* r = links_[s].empty() ? nullptr : &links_[s].back();
+        if (r && x.dst == r->dst + r->len && x.a == r->a + r->len && x.b == r->b + r->len &&
+            x.ca == r->ca && x.cb == r->cb)
+          ++r->len;
+        else
+          links_[s].push_back(x);
+      }
     }
   }
 
@@ -423,19 +450,22 @@ class SolverImpl final : public Solver {
   void fill_slots(Storage s) const {
     T* A = f_;
     const int si = int(s);
-    const Index np = Index(pdst_[si].size()), nl = Index(links_[si].size());
-    const Index* pd = pdst_[si].data();
-    const Index* ps = psrc_[si].data();
+    const Index np = Index(copies_[si].size()), nl = Index(links_[si].size());
+    const Copy* cp = copies_[si].data();
     const Link* lk = links_[si].data();
 #pragma omp parallel if (parallel_)
     {
 #pragma omp for schedule(static) nowait
-      for (Index p = 0; p < np; ++p) A[pd[p]] = A[ps[p]];
+      for (Index p = 0; p < np; ++p) {
+        const Copy& c = cp[p];
+        for (Index l = 0; l < c.len; ++l) A[c.dst + l] = A[c.src + l];
+      }
 #pragma omp for schedule(static)
-      for (Index l = 0; l < nl; ++l) {
-        const Link& k = lk[l];
+      for (Index r = 0; r < nl; ++r) {
+        const Link& k = lk[r];
         // f̃ = f − w is linear with ca + cb = 1 and equal weights, so it mixes like f
-        A[k.dst] = T(k.ca * double(A[k.a]) + k.cb * double(A[k.b]));
+        for (Index l = 0; l < k.len; ++l)
+          A[k.dst + l] = T(k.ca * double(A[k.a + l]) + k.cb * double(A[k.b + l]));
       }
     }
   }
@@ -714,8 +744,8 @@ class SolverImpl final : public Solver {
   std::vector<std::uint8_t> fluid_;
   std::vector<int> rows_;  ///< rows (j + ny·k) the sweep updates
   Index n_fluid_ = 0;
-  std::vector<Index> pdst_[2], psrc_[2];  ///< periodic copies, per storage
-  std::vector<Link> links_[2];            ///< bounce-back / Bouzidi links, per storage
+  std::vector<Copy> copies_[2];  ///< periodic copies, per storage
+  std::vector<Link> links_[2];   ///< bounce-back / Bouzidi links, per storage
   std::vector<OpenNode> inlet_, outlet_;
   using SweepFn = void (SolverImpl::*)();
   SweepFn sweep_[2] = {nullptr, nullptr};  ///< the step that writes storage 0 / 1
