@@ -65,7 +65,8 @@ void declare_keys(scene::Schema& s) {
       .fallback(0.5)
       .above(0);
   s.boolean("fluid.streaming_stores",
-            "use non-temporal stores in the sweep (faster on large grids; off for debugging)")
+            "use non-temporal stores in the in-place step of the sweep (its writes are aligned; "
+            "the pushing step writes one cell off the cache lines); off for debugging")
       .fallback(true);
 
   s.table("fluid.inlet",
