@@ -34,7 +34,7 @@ MODES = {
     "defaults": [],
     "previous": ["particles.time_step.implicit_aggregates=false", 'coupling.interval="1"'],
 }
-CLASSES = [(1, 1), (2, 6), (7, 18), (19, 10**9)]
+CLASSES = [(lo, hi) for lo, hi, _ in ss.SIZE_CLASSES]
 T_CRIT = 2.31
 
 
@@ -57,13 +57,13 @@ def observables(d):
     last = max(int(r["plane"]) for r in rows)
     obs = {}
     for lo, hi in CLASSES:
-        name = f"{lo}" if lo == hi else (f">={lo}" if hi > 10**8 else f"{lo}-{hi}")
+        name = f"{lo}" if lo == hi else (f">={lo}" if math.isinf(hi) else f"{lo}-{hi}")
         n = p = 0
         for r in rows:
             if int(r["plane"]) != last:
                 continue
             size = int(r["size"])
-            if lo <= size <= hi or (hi > 10**8 and int(r["size_open"]) == 1):
+            if lo <= size <= hi or (math.isinf(hi) and int(r["size_open"]) == 1):
                 n += int(r["count"])
                 p += int(r["particles"])
         obs[f"crossing aggregates {name}"] = n

@@ -862,7 +862,7 @@ def seed_runs(cases, seeds, t2d, out):
 C_OPEN = cc.name("crossings.csv", "size_open")
 C_PART = cc.name("crossings.csv", "particles")
 S_INJ = cc.name("series.csv", "particles_injected")
-SIZE_CLASSES = [(1, 1, "1"), (2, 6, "2–6"), (7, 18, "7–18"), (19, math.inf, "≥ 19")]
+SIZE_CLASSES = ss.SIZE_CLASSES
 SEED_STAT_START = 10.0  # t_2D: the full decks' [analysis] start (one flow-through)
 MARGIN = 0.05  # an increase below 5 % of the lower value is "no increase" (increase_verdict)
 SLOPE_MARGIN = 0.02  # N̄_tot rising by less than 0.02 per 100 t_2D is "not rising"

@@ -8,6 +8,7 @@
 - welch_t(a, b, floor): |mean(b) − mean(a)| / its standard error, the guard's statistic;
 - wilson(k, n): a proportion over seeds and its 95 % Wilson interval;
 - fisher_greater(k1, n1, k2, n2): Fisher's exact one-sided p that k1/n1 exceeds k2/n2;
+- SIZE_CLASSES: the paper's size classes of crossing aggregates (1, 2–6, 7–18, ≥ 19);
 - increase_verdict(lo, hi, margin): "does not hold" when the interval of an increase lies
   below `margin` (an increase as large as the margin is excluded at 95 %), "holds" when it lies
   above 0 (and reaches the margin), "cannot tell" otherwise.
@@ -28,6 +29,10 @@ _T975 = [(1, 12.706), (1.25, 8.028), (1.5, 6.0167), (1.75, 4.9488), (2, 4.303), 
          (30, 2.042), (40, 2.021), (60, 2.000), (120, 1.980), (math.inf, 1.960)]
 
 HOLDS, FAILS, UNCLEAR = "holds", "does not hold", "cannot tell"
+
+# The paper's size classes of the aggregates crossing a plane (it reads its Figs. 6, 11 and 13
+# in these): (smallest, largest, label). One definition for paper_report and island_guard.
+SIZE_CLASSES = [(1, 1, "1"), (2, 6, "2–6"), (7, 18, "7–18"), (19, math.inf, "≥ 19")]
 
 
 def t975(df):

@@ -125,14 +125,13 @@ ParticleModule::ParticleModule(const scene::Deck& d, const scene::Geometry& g) :
   if (sjkr) {
     // The cohesion energy density of the same largest pull as JKR's F_c, for the mean pair
     // (R* = d/4) and against a wall (R* = d/2, the wall's E*), unless given.
-    const Real dia = diameter_;
     cfg_.pair.k_coh = d.has_value("particles.contact.cohesion_energy_density")
                           ? d.real("particles.contact.cohesion_energy_density")
-                          : contact::sjkr_k_matching_pulloff(0.25 * dia, cfg_.pair.E, gamma);
+                          : contact::sjkr_k_matching_pulloff(0.25 * diameter_, cfg_.pair.E, gamma);
     cfg_.wall.k_coh = !d.boolean("particles.walls.adhesion") ? 0.0
                       : d.has_value("particles.walls.cohesion_energy_density")
                           ? d.real("particles.walls.cohesion_energy_density")
-                          : contact::sjkr_k_matching_pulloff(0.5 * dia, cfg_.wall.E, gamma_w);
+                          : contact::sjkr_k_matching_pulloff(0.5 * diameter_, cfg_.wall.E, gamma_w);
   }
   cfg_.freeze_walls = d.boolean("particles.walls.freeze");
   const auto gv = vec3_key(d, "particles.gravity");
