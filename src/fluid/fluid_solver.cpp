@@ -516,18 +516,30 @@ class SolverImpl final : public Solver {
 
   /// One SIMD group (V = simd::VecD, W cells) or one cell (V = double) at offset x of a chunk.
   /// s[q] points at the slots f_q is pulled from; in either AA storage f*_q goes to the slot
-  /// f_q̄ came from (s[q̄]), so one pointer per population serves both.
-  template <class Coll, Feature kF, bool kNT, class V>
+  /// f_q̄ came from (s[q̄]), so one pointer per population serves both. kShift (the pushing step
+  /// in double with AVX-512): the populations with c_x ≠ 0 lie one cell off the 64-byte grid
+  /// (pulled at x − c_x, pushed to x + c_x), and are read and written as aligned vectors with a
+  /// lane shift (simd::load_off, store_off): the same values, no access split across two lines.
+  template <class Coll, Feature kF, bool kNT, bool kShift, class V>
   static inline __attribute__((always_inline)) void cell_group(T* const* s, int x, const Coll& coll,
                                                                const double* g, const Aux& aux) {
+    constexpr bool kVecShift = kShift && !std::is_same_v<V, double>;
     if constexpr (std::is_same_v<Coll, Trt>) {
       const PorousCell<V> p = load_cell<kF, V>(aux, x);
       auto ld = [&](auto qc) __attribute__((always_inline)) {
-        return simd::load<V>(s[decltype(qc)::value] + x);
+        constexpr int q = decltype(qc)::value;
+        constexpr int cx = L::c[q][0];
+        if constexpr (kVecShift && cx != 0)
+          return simd::load_off<-cx>(s[q] + x);
+        else
+          return simd::load<V>(s[q] + x);
       };
       auto st = [&](auto qc, V v) __attribute__((always_inline)) {
         constexpr int q = decltype(qc)::value;
-        if constexpr (kNT && !std::is_same_v<V, double>)
+        constexpr int cx = L::c[q][0];
+        if constexpr (kVecShift && cx != 0)
+          simd::store_off<cx>(s[L::opp[q]] + x, v);
+        else if constexpr (kNT && !std::is_same_v<V, double>)
           simd::stream(s[L::opp[q]] + x, v);
         else
           simd::store(s[L::opp[q]] + x, v);
@@ -553,7 +565,7 @@ class SolverImpl final : public Solver {
 
   /// The branch-free inner loop over one row chunk: W cells at a time with explicit SIMD
   /// (GCC vector extensions), then a scalar tail.
-  template <class Coll, Feature kF, bool kNT>
+  template <class Coll, Feature kF, bool kNT, bool kShift>
   __attribute__((flatten)) static void chunk_kernel(T* const* pull, int n, const Coll coll,
                                                     const double* G, const Aux aux) {
     constexpr int W = simd::kWidth;
@@ -563,8 +575,8 @@ class SolverImpl final : public Solver {
     T* s[Q];
     for (int q = 0; q < Q; ++q) s[q] = pull[q];
     int x = 0;
-    for (; x + W <= n; x += W) cell_group<Coll, kF, kNT, simd::VecD>(s, x, coll, g, aux);
-    for (; x < n; ++x) cell_group<Coll, kF, kNT, double>(s, x, coll, g, aux);
+    for (; x + W <= n; x += W) cell_group<Coll, kF, kNT, kShift, simd::VecD>(s, x, coll, g, aux);
+    for (; x < n; ++x) cell_group<Coll, kF, kNT, kShift, double>(s, x, coll, g, aux);
   }
 
   /// The coefficient rows of the current feature (the coupled fields are re-read every step:
@@ -590,6 +602,10 @@ class SolverImpl final : public Solver {
   void sweep_impl() {
     static_assert(!kNT || To == Storage::kSwapped, "streaming stores need the aligned writes");
     constexpr Storage From = To == Storage::kSwapped ? Storage::kPushed : Storage::kSwapped;
+    // x = 0 of a row and every chunk start lie on the 64-byte grid (XO, kChunk), so a pushed
+    // population with c_x ≠ 0 is exactly one cell off it
+    constexpr bool kShift = simd::kLaneShift && To == Storage::kPushed &&
+                            std::is_same_v<T, double> && kChunk % simd::kWidth == 0;
     T* const F = f_;
     const Index rows = Index(rows_.size());
     const int* row_list = rows_.data();
@@ -607,7 +623,7 @@ class SolverImpl final : public Solver {
           const int n = std::min(kChunk, nx_ - x0);
           T* pull[Q];  // f_q(x) = f*_q(x − c_q); f*_q(x) goes to pull[q̄] (cell_group)
           for (int q = 0; q < Q; ++q) pull[q] = F + slot(From, q, base + x0 - off_[q]);
-          chunk_kernel<Coll, kF, kNT>(pull, n, coll, G, aux.at(r * nx_ + x0));
+          chunk_kernel<Coll, kF, kNT, kShift>(pull, n, coll, G, aux.at(r * nx_ + x0));
         }
       }
 #ifdef __AVX__

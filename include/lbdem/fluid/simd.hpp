@@ -94,4 +94,41 @@ inline __attribute__((always_inline)) void stream(T* p, VecD v) {
 #endif
 }
 
+#if defined(__AVX512F__)
+inline constexpr bool kLaneShift = true;
+
+/// W doubles at p = a + Off (a 64-byte aligned, Off = ±1) from the two aligned vectors that
+/// hold them and one lane shift (valignq), instead of a load split across two cache lines.
+/// (The zero-masked forms with a full mask: the unmasked ones take an undefined source.)
+template <int Off>
+inline __attribute__((always_inline)) VecD load_off(const double* p) {
+  static_assert(Off == 1 || Off == -1);
+  const double* a = p - Off;
+  const __m512i lo = _mm512_castpd_si512(_mm512_load_pd(Off < 0 ? a - kWidth : a));
+  const __m512i hi = _mm512_castpd_si512(_mm512_load_pd(Off < 0 ? a : a + kWidth));
+  return reinterpret_cast<VecD>(
+      _mm512_castsi512_pd(_mm512_maskz_alignr_epi64(__mmask8(0xFF), hi, lo, Off < 0 ? 7 : 1)));
+}
+
+/// W doubles to p = a + Off (a aligned, Off = ±1): the vector rotated by one lane and written
+/// with two masked aligned stores (only the W target slots are written).
+template <int Off>
+inline __attribute__((always_inline)) void store_off(double* p, VecD v) {
+  static_assert(Off == 1 || Off == -1);
+  double* a = p - Off;
+  const __m512i vi = _mm512_castpd_si512(reinterpret_cast<__m512d>(v));
+  if constexpr (Off > 0) {  // a+1 … a+8 ← v0 … v7
+    const __m512d r = _mm512_castsi512_pd(_mm512_maskz_alignr_epi64(__mmask8(0xFF), vi, vi, 7));
+    _mm512_mask_store_pd(a, __mmask8(0xFE), r);
+    _mm512_mask_store_pd(a + kWidth, __mmask8(0x01), r);
+  } else {  // a−1 … a+6 ← v0 … v7
+    const __m512d r = _mm512_castsi512_pd(_mm512_maskz_alignr_epi64(__mmask8(0xFF), vi, vi, 1));
+    _mm512_mask_store_pd(a - kWidth, __mmask8(0x80), r);
+    _mm512_mask_store_pd(a, __mmask8(0x7F), r);
+  }
+}
+#else
+inline constexpr bool kLaneShift = false;
+#endif
+
 }  // namespace lbdem::fluid::simd
