@@ -703,6 +703,16 @@ void FluidModule<L>::report(Report& r) const {
     const double drho = analytic_dp() / kCs2;  // Δp/(ρ c_s²), physics.md §1.2
     r.add("density variation", drho, "-", "Δp/(ρ c_s²) carried by the pressure drop");
     r.add("pressure drop (analytic)", analytic_dp() * units_.pressure(), "Pa");
+    // τ as a numerical parameter (docs/coupling.md, "τ: error against cost"): at a fixed Δx
+    // the density variation that carries Δp grows as (τ − ½)², and the warning below is at
+    // 1 %; the largest τ within it (on the paper's pipe the Δp then rose by ≈ 0.6 δρ/ρ,
+    // tools/tau_study.py; on a short pipe its error did not follow δρ):
+    if (drho > 0 && c.tau > 0.5) {
+      const double tau_max = 0.5 + (c.tau - 0.5) * std::sqrt(0.01 / drho);
+      r.add("largest tau for δρ/ρ ≤ 1 %", tau_max, "-",
+            fmt::format("δρ ∝ (τ−½)²; {:.2g}× this τ's fluid steps",
+                        (c.tau - 0.5) / (tau_max - 0.5)));
+    }
     // The developed flow carries ρ from rho_out at the outlet to rho_out + δρ at the inlet:
     // beyond the watchdog's bound the run would be stopped at its first check.
     const double dev = std::max(std::abs(c.rho_out + drho - 1), std::abs(c.rho_out - 1));

@@ -70,6 +70,33 @@ TEST(FluidValidation, TauLimits) {
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 
+TEST(FluidValidation, LargestTauForTheDensityVariationIsTheWarningsEdge) {
+  // check's τ bound: from a deck at τ = 0.8 it predicts the τ at which the density variation
+  // carrying Δp reaches 1 % (δρ ∝ (τ − ½)²). At that τ the check's own δρ must be 1 % (to
+  // round-off: the scaling is exact for the analytic Δp), the warning off just below and on
+  // just above.
+  const auto t0 = std::chrono::steady_clock::now();
+  const Report r = fluid_check(load("pipe_inlet_3d.toml", {"fluid.tau=0.8"}));
+  const double tau_max = derived(r, "largest tau for δρ/ρ ≤ 1 %");
+  ASSERT_TRUE(std::isfinite(tau_max));
+  ASSERT_GT(tau_max, 0.8);  // this deck carries δρ = 0.55 % at τ = 0.8
+  const Report at =
+      fluid_check(load("pipe_inlet_3d.toml", {fmt::format("fluid.tau={:.17g}", tau_max)}));
+  const double err = std::abs(derived(at, "density variation") - 0.01) / 0.01;
+  EXPECT_LT(err, 1e-9);
+  EXPECT_NEAR(derived(at, "largest tau for δρ/ρ ≤ 1 %"), tau_max, 1e-9);
+  const auto warned = [](const Report& w) {
+    return find(w, Diagnostic::Level::kWarning, "fluid.tau") != nullptr;
+  };
+  EXPECT_FALSE(warned(
+      fluid_check(load("pipe_inlet_3d.toml", {fmt::format("fluid.tau={:.6f}", tau_max - 1e-3)}))));
+  EXPECT_TRUE(warned(
+      fluid_check(load("pipe_inlet_3d.toml", {fmt::format("fluid.tau={:.6f}", tau_max + 1e-3)}))));
+  print_validation("largest_tau_density_variation", err,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                   fmt::format("tau_max={:.6f}", tau_max));
+}
+
 TEST(FluidValidation, WatchdogTripsOnRunaway) {
   // a fully periodic box with a body force and no wall: the flow accelerates without bound
   // until the watchdog stops it (lattice Mach > fluid.watchdog_mach)
