@@ -100,8 +100,24 @@ def deck(name, dim, u, phi, t_end_dimless, two_way, quick):
         lines += ['shape = "pipe"', f"length = {fmt(L3D)}", f"radius = {fmt(R_CYL)}",
                   ("cells_across = 13             # dx ≈ 20 µm (quick)" if coarse else
                    "cells_across = 25             # dx = 10 µm ≈ d_p (the paper's 84 000 cells)")]
-    lines += ["", "[fluid]", f"density = {fmt(RHO_F)}", f"viscosity = {fmt(MU)}",
-              f"tau = {0.8 if dim == '2d' else 0.65}"]
+    # τ, a numerical parameter (docs/coupling.md, "τ: error against cost", tools/tau_study.py):
+    # at a fixed dx the density variation that carries Δp is δρ/ρ = Δp (τ − ½)² dx²/(3ρν²). The
+    # two-way pipe at dx = 10 µm runs at the largest τ (in steps of 0.05) with δρ/ρ ≤ 0.9 %,
+    # where D.1's Δp/Δp0 and mean particle velocity stayed within 0.1 % of τ = 0.65 (D.1: 0.8,
+    # half the fluid steps; D.2, twice the velocity: 0.7). The coarse quick pipe (dx = 20 µm)
+    # and the one-way decks (an analytic flow: τ sets only the clock) keep theirs.
+    if dim == "2d":
+        tau = "tau = 0.8"
+    elif two_way and not coarse:
+        dx = 2 * R_CYL / 25
+        nu = MU / RHO_F
+        dp = 8 * MU * u * L3D / R_CYL**2
+        t = 0.5 + math.sqrt(0.009 * 3 * RHO_F * nu**2 / (dp * dx**2))
+        t = math.floor(t * 20 + 1e-9) / 20
+        tau = f'tau = {t:.2f}                    # δρ/ρ ≤ 0.9 %: docs/coupling.md, "τ: error against cost"'
+    else:
+        tau = "tau = 0.65"
+    lines += ["", "[fluid]", f"density = {fmt(RHO_F)}", f"viscosity = {fmt(MU)}", tau]
     if dim == "3d":
         lines += ['walls = "interpolated"']
     lines += ['initial = "developed"', "", "[fluid.inlet]",

@@ -283,19 +283,28 @@ class FluidModule final : public scene::Module, public FluidPort {
   void check_health(long step) const override {
     const auto h = solver_->health(c_.watchdog_rho, c_.watchdog_u);
     if (h.ok) return;
+    // A slow flow whose density left the bound in an open channel: the pressure drop itself
+    // (δρ/ρ ∝ (τ − ½)² at a fixed Δx), where a larger τ makes it worse, not better.
+    const bool compressible = c_.open && std::isfinite(h.rho) && std::isfinite(h.u) &&
+                              h.u <= c_.watchdog_u && std::abs(h.rho - 1) > c_.watchdog_rho;
+    const char* advice =
+        compressible ? "the flow is slow but its pressure drop needs this density variation "
+                       "(δρ/ρ ∝ (τ−½)²; lbdem check prints it and the largest τ for 1 %): lower "
+                       "fluid.tau or shorten geometry.length"
+                     : "lower the drive or raise fluid.tau / geometry.cells_across, or use "
+                       "collision = \"trt\"";
     throw WatchdogError(fmt::format(
         "fluid unstable at step {}: node (i, j, k) = ({}, {}, {}) at x = {:.4g} m, y = {:.4g} m, "
         "z = {:.4g} m has density {:.6g} kg/m³ (ρ/ρ_f − 1 = {:.3g}, bound {:g}) and lattice "
-        "speed {:.4g} (bound {:.3g}); lower the drive or raise fluid.tau / "
-        "geometry.cells_across, or use collision = \"trt\"",
+        "speed {:.4g} (bound {:.3g}); {}",
         step, h.i, h.j, h.k, (h.i + 0.5) * c_.dx, (h.j + 0.5) * c_.dx,
         L::D == 3 ? (h.k + 0.5) * c_.dx : 0.0, h.rho * c_.rho_f, h.rho - 1, c_.watchdog_rho, h.u,
-        c_.watchdog_u));
+        c_.watchdog_u, advice));
   }
   void results(scene::NamedValues& out) const override;
 
-  // Checkpoint: the populations (the second lattice is overwritten by the next sweep before it
-  // is read), the step counter, the frozen flag, the initial mass (results) and the exchange
+  // Checkpoint: the populations (post-collision, in the one lattice's current storage), the
+  // step counter, the frozen flag, the initial mass (results) and the exchange
   // fields the coupling wrote for the next sweep.
   void save(io::State& s) const override {
     std::vector<double> f;

@@ -7,8 +7,9 @@
 //    inputs/paper decks'; "steady" would spend ≈ 10 s developing the LBM flow first), JKR freeze
 //    walls;
 //  - pipe3d: the 3D pipe, R = 0.125 mm, L = 16R, periodic, G = 8μU/R² = 1493 N/m³, 25 nodes
-//    across, τ = 0.65, interpolated walls, ≈ 9 400 particles at volume fraction 0.05, two-way
-//    (Beetstra, Peskin-4, 4 filter passes), the same particles (the paper's case D.1).
+//    across, τ = 0.8 and the drag held per fluid step (the paper deck D.1's own settings),
+//    interpolated walls, ≈ 9 400 particles at volume fraction 0.05, two-way (Beetstra, Peskin-4,
+//    4 filter passes), the same particles (the paper's case D.1).
 // Each runs a fixed slice of physical time and reports simulated seconds per wall second, the
 // extrapolated wall time of the paper's full case (10 s in 2D, 4.3 s in 3D) and where the time
 // goes: fluid, neighbours, contacts, drag and coupling, integration, analysis, output.
@@ -116,7 +117,7 @@ cells_across = 25
 [fluid]
 density = 1000.0
 viscosity = {mu}
-tau = 0.65
+tau = 0.8
 body_force = [{G:.17g}, 0.0, 0.0]
 walls = "interpolated"
 initial = "developed"
@@ -128,6 +129,7 @@ mode = "two_way"
 drag = "beetstra"
 kernel = "peskin4"
 filter_passes = 4
+drag_update = "fluid_step"
 initial_velocity = "fluid"
 [output]
 vtk = false

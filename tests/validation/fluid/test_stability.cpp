@@ -130,6 +130,30 @@ body_force = [1.0e6, 0.0]
   EXPECT_NE(what.find("step"), std::string::npos);
   EXPECT_NE(what.find("(i, j, k)"), std::string::npos);
   EXPECT_NE(what.find("lattice speed"), std::string::npos);
+  EXPECT_NE(what.find("raise fluid.tau"), std::string::npos);  // a runaway: more viscosity helps
+}
+
+TEST(FluidValidation, WatchdogOnAPressureDropSaysLowerTau) {
+  // A slow pressure-driven pipe whose density leaves the watchdog's bound (δρ/ρ ∝ (τ − ½)²):
+  // the stop must say to lower τ, not to raise it (as the paper's pipe at τ = 1.5 once read).
+  // The inlet velocity ×17 needs δρ = 9.3 % for its steady Δp at τ = 0.8 (just inside check's
+  // refusal), and the start from rest overshoots it (ρ/ρ_f − 1 ≈ 0.22 at step 10) while the
+  // lattice speed stays ≈ 0.004, far below its bound.
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto d =
+      load("pipe_inlet_3d.toml", {"fluid.inlet.velocity=0.0496", "fluid.initial=\"rest\""});
+  std::string what;
+  try {
+    run(d, {.watchdog_every = 10});
+  } catch (const WatchdogError& e) {
+    what = e.what();
+  }
+  print_validation("watchdog_pressure_drop", what.empty() ? 1.0 : 0.0,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                   fmt::format("message=\"{}\"", what.substr(0, 80)));
+  ASSERT_FALSE(what.empty()) << "the watchdog did not trip";
+  EXPECT_NE(what.find("lower fluid.tau"), std::string::npos) << what;
+  EXPECT_EQ(what.find("raise fluid.tau"), std::string::npos) << what;
 }
 
 }  // namespace
