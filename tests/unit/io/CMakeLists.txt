@@ -51,4 +51,9 @@ if(LBDEM_SYSTEM_PYTHON)
            COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_seed_stats.py
                    ${PROJECT_SOURCE_DIR}/tools)
   set_tests_properties(test_seed_stats PROPERTIES LABELS unit TIMEOUT 60)
+  # tools/tau_study.py (the τ table of docs/coupling.md) on a synthetic run tree
+  add_test(NAME test_tau_study
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_tau_study.py
+                   ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/tau_study)
+  set_tests_properties(test_tau_study PROPERTIES LABELS unit TIMEOUT 60)
 endif()
