@@ -603,8 +603,11 @@ class SolverImpl final : public Solver {
     static_assert(!kNT || To == Storage::kSwapped, "streaming stores need the aligned writes");
     constexpr Storage From = To == Storage::kSwapped ? Storage::kPushed : Storage::kSwapped;
     // x = 0 of a row and every chunk start lie on the 64-byte grid (XO, kChunk), so a pushed
-    // population with c_x ≠ 0 is exactly one cell off it
-    constexpr bool kShift = simd::kLaneShift && To == Storage::kPushed &&
+    // population with c_x ≠ 0 is exactly one cell off it. D3Q19 only: there 10 of 19
+    // populations are shifted and the sweep is bound by memory (+8 % at 256³, 2 threads); in
+    // D2Q9 6 of 9 are, the grids sit in cache, and the shifts and masked stores cost more than
+    // the split accesses (−10 to −20 %, docs/performance.md)
+    constexpr bool kShift = simd::kLaneShift && L::D == 3 && To == Storage::kPushed &&
                             std::is_same_v<T, double> && kChunk % simd::kWidth == 0;
     T* const F = f_;
     const Index rows = Index(rows_.size());
