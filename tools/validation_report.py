@@ -84,6 +84,14 @@ SERIES = [
 ]
 
 
+def parse_validation_line(text):
+    """The fields of one `case=<name> error=<e> wall_s=<t> [k=v ...]` line: a value is one
+    token or a double-quoted string with spaces (a message: `message="fluid unstable at
+    (i, j, k) = ..."` is one field, not a dozen)."""
+    return {k: v[1:-1] if v.startswith('"') and v.endswith('"') and len(v) > 1 else v
+            for k, v in re.findall(r'(\w+)=("[^"]*"|\S+)', text)}
+
+
 def run_ctest(build):
     proc = subprocess.run(["ctest", "-L", "validation", "-V", "--timeout", "900"], cwd=build,
                           capture_output=True, text=True)
@@ -92,7 +100,7 @@ def run_ctest(build):
         m = re.search(r"VALIDATION (.*)$", line)
         if not m:
             continue
-        fields = dict(kv.split("=", 1) for kv in m.group(1).split() if "=" in kv)
+        fields = parse_validation_line(m.group(1))
         rows.append(fields)
     summary = [l for l in proc.stdout.splitlines() if "tests passed" in l or "tests failed" in l]
     return rows, (summary[-1] if summary else "ctest printed no summary"), proc.returncode

@@ -56,4 +56,9 @@ if(LBDEM_SYSTEM_PYTHON)
            COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_tau_study.py
                    ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/tau_study)
   set_tests_properties(test_tau_study PROPERTIES LABELS unit TIMEOUT 60)
+  # tools/validation_report.py's reading of the VALIDATION lines
+  add_test(NAME test_validation_report
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_validation_report.py
+                   ${PROJECT_SOURCE_DIR}/tools)
+  set_tests_properties(test_validation_report PROPERTIES LABELS unit TIMEOUT 60)
 endif()
