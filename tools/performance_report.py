@@ -215,7 +215,7 @@ def load_note(runs):
 def replace_block(text, name, body):
     pat = re.compile(rf"(<!-- BEGIN {name} -->\n).*?(<!-- END {name} -->)", re.S)
     if not pat.search(text):
-        raise SystemExit(f"docs/performance.md has no block {name}")
+        raise SystemExit(f"the page has no block {name} (<!-- BEGIN {name} --> … END)")
     return pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
 
 

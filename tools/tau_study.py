@@ -31,12 +31,14 @@ import concurrent.futures as cf
 import csv
 import json
 import math
-import subprocess
 import sys
 from pathlib import Path
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+from paper_report import run_case  # noqa: E402  (kept, continued or run from the start)
+from performance_report import replace_block  # noqa: E402  (a generated block of a page)
 TAUS = [0.55, 0.65, 0.8, 1.0, 1.2, 1.5]
 PAPER_TAU = 0.65
 
@@ -61,26 +63,6 @@ def case_runs(window):
                 "analysis.start=0", "output.frames=0", "output.checkpoint_at_end=false",
                 f"output.series_every={window / 20:.6g}"]),
     }
-
-
-def run_one(lbdem, deck, out, sets, threads, reuse):
-    rj = out / "run.json"
-    if reuse and rj.exists():
-        try:
-            if json.loads(rj.read_text()).get("status") == "completed":
-                return
-        except json.JSONDecodeError:
-            pass
-    out.mkdir(parents=True, exist_ok=True)
-    cmd = [str(lbdem), "run", str(ROOT / deck), "--out", str(out), "--threads", str(threads),
-           "--quiet"]
-    for s in sets:
-        cmd += ["--set", s]
-    print("run:", " ".join(cmd[2:]), flush=True)
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    (out / "stdout.txt").write_text(p.stdout + p.stderr)
-    if p.returncode != 0:
-        print(f"  exit {p.returncode}: {(p.stdout + p.stderr)[-800:]}", flush=True)
 
 
 def read_rows(path):
@@ -179,14 +161,6 @@ def table(results, taus, window):
     return "\n".join(lines) + "\n"
 
 
-def replace_block(text, name, body):
-    a, b = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
-    if a not in text:
-        return text.rstrip("\n") + f"\n\n{a}\n{body}{b}\n"
-    i, k = text.index(a) + len(a), text.index(b)
-    return text[:i] + "\n" + body + text[k:]
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--lbdem", default=str(ROOT / "build/release/lbdem"))
@@ -208,7 +182,8 @@ def main(argv=None):
             for c in cases for t in sorted(taus)]  # the small τ (many steps) first
     if not a.report_only:
         with cf.ThreadPoolExecutor(max(1, a.jobs)) as ex:
-            list(ex.map(lambda r: run_one(a.lbdem, r[0], r[1], r[2], a.threads, a.reuse), runs))
+            list(ex.map(lambda r: run_case(a.lbdem, ROOT / r[0], r[1], r[2], a.threads, a.reuse),
+                        runs))
     results = {c: {t: measure(c, out / c / f"tau{t:g}") for t in taus} for c in defs}
     body = table(results, taus, a.window)
     print(body)
