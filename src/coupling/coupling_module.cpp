@@ -8,6 +8,7 @@
 #include "lbdem/coupling/coupling_module.hpp"
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <array>
@@ -133,6 +134,7 @@ class CouplingModule final : public scene::Module {
   void set_dt(double) override {}
   void pre_step() override;
   void step() override;
+  void post_step() override;
   std::vector<std::string> write_frame(const std::filesystem::path&, long) override { return {}; }
   void series(scene::NamedValues& out) const override;
   void report(Report& r) const override;
@@ -141,7 +143,8 @@ class CouplingModule final : public scene::Module {
   void results(scene::NamedValues& out) const override;
   double memory_bytes() const override {
     const double nbox = double(geom_.cells[0]) * geom_.cells[1] * geom_.cells[2];
-    return nbox * 8 * (kComps * 2 + (c_.two_way ? 5 : 0));  // fields + scratch, deposit
+    // fields + scratch, deposit, the fluid's interval sums
+    return nbox * 8 * (kComps * 2 + (c_.two_way ? 5 : 0) + (interval_sums() ? 3 : 0));
   }
   std::string progress_note() const override {
     return c_.two_way ? fmt::format("ε_min={:.3f}", eps_min_seen_) : std::string{};
@@ -209,8 +212,24 @@ class CouplingModule final : public scene::Module {
   void exchange();
   /// Semi-implicit exchange: give each free particle its share of the implicit term's momentum
   /// defect (exact total momentum over a run); `back` += their sum (N).
+  /// `usum`: an interval's velocity sums (ExchangeFields::usum over interval_ collisions), or
+  /// null for one fluid step (u_new_, the velocity of the next collision).
   void return_defect(const fluid::GridView& g, const Grid& gv, const std::vector<Stencil>& st,
-                     double cK, double cFsi, double back[3]);
+                     double cK, double cFsi, const std::vector<double>* usum, double back[3]);
+  /// A coupling interval over a live fluid, semi-implicit: return the implicit term's momentum
+  /// of the interval just stepped (its collisions' velocity sums) to the particles, and close
+  /// the interval's momentum balance (defect_, particle_force_). Called by post_step, after the
+  /// fluid's steps of the interval (checkpoints and output see the balance closed).
+  void settle_interval();
+  /// Lattice conversions of the exchange over one loop step (interval_ fluid steps).
+  struct ExchangeUnits {
+    double cK, cF, cFsi, inv_T;
+  };
+  ExchangeUnits exchange_units() const {
+    const double dV = dx_ * dx_ * dx_;
+    const double cF = dt_ * dt_ / (rho_f_ * dx_ * dx_ * dx_ * dx_);  // N → lattice force
+    return {dt_ / (rho_f_ * dV), cF, 1.0 / cF, 1.0 / (dt_ * double(interval_))};
+  }
   void reference_results(scene::NamedValues& out) const;
   /// Set the particles' body acceleration: particles.gravity plus the coupling's share of the
   /// fluid's drive V_p ρ_f G/m (model A: it stands for a pressure gradient), buoyancy
@@ -279,14 +298,15 @@ class CouplingModule final : public scene::Module {
   long develop_steps_ = 0;
   double develop_change_ = 0;
   // two-way accumulators (per node) and diagnostics
-  std::vector<double> dep_;  ///< per node: φ, β, f (3)
+  std::vector<double> dep_;   ///< per node: φ, β, f (3)
+  std::vector<double> dval_;  ///< per particle: what it deposits (φ, β, f), exchange()
   long clamps_ = 0;
   bool warned_clamp_ = false;
   double eps_min_seen_ = 1, coupling_number_ = 0, defect_ = 0;
   double particle_force_[3] = {0, 0, 0};
   double hold_[3] = {0, 0, 0};   ///< hold_suspension: −W/V, N/m³ (on fluid and particles)
   double g_cpl_[3] = {0, 0, 0};  ///< m/s², the coupling's body acceleration on the particles
-  // Coupling interval (fluid steps per loop step): only over a frozen fluid.
+  // Coupling interval (fluid steps per loop step).
   static constexpr long long kMaxInterval = 100000;
   /// auto: the particles' largest displacement per interval at the flow's largest speed, in Δx
   static constexpr double kIntervalDisplacement = 0.02;
@@ -297,6 +317,10 @@ class CouplingModule final : public scene::Module {
   bool frozen_fluid() const {
     return !c_.two_way && (c_.fluid_field == "analytic" || c_.fluid_field == "steady");
   }
+  /// Between exchange() and post_step(): an interval whose implicit momentum is not returned.
+  bool pending_ = false;
+  double pf_pending_[3] = {0, 0, 0};  ///< N, the particles' mean force of that interval
+  bool interval_sums() const { return c_.two_way && !c_.explicit_exchange && interval_ > 1; }
   void choose_interval();
   // wall time spent in the coupling (s): node fields, particle hooks, exchange
   double wall_fields_ = 0, wall_hooks_ = 0, wall_exchange_ = 0;
@@ -365,12 +389,14 @@ void CouplingModule::choose_interval() {
   double u[3] = {0, 0, 0};
   const double ulat = port_->analytic_velocity(xi, u) ? std::abs(u[0]) : 0.0;
   u_max_ = ulat * dx_ / dt_;
-  if (!frozen_fluid()) {
+  if (!frozen_fluid() && !c_.drag_per_fluid_step) {
+    // A live fluid: the drag is held over the interval, which needs drag_update = fluid_step
+    // (with sub_step the closure would follow the slip within a loop step, not the interval).
     if (interval_given_ > 1)
       throw DeckError("coupling.interval", interval_where_,
-                      fmt::format("{} needs a frozen fluid (mode = \"one_way\" with fluid_field = "
-                                  "\"analytic\" or \"steady\"): a live fluid steps every fluid "
-                                  "step, so the interval is 1",
+                      fmt::format("{} over a live fluid needs coupling.drag_update = "
+                                  "\"fluid_step\" (the drag held over the interval); with "
+                                  "\"sub_step\" the interval is 1",
                                   interval_given_));
     interval_ = 1;
     return;
@@ -639,6 +665,12 @@ void CouplingModule::step() {
   if (c_.two_way) exchange();
 }
 
+void CouplingModule::post_step() {
+  if (!pending_) return;
+  ScopeTimer timer(wall_exchange_);
+  settle_interval();
+}
+
 void CouplingModule::exchange() {
   // Deposit (physics.md §5.5–5.8): per node φ (solid volume / ΔV), β, explicit force (3).
   constexpr int kD = 5;
@@ -648,27 +680,49 @@ void CouplingModule::exchange() {
   const dem::ParticleStore& p = pm_->solver().particles();
   const Grid gv = grid_view();
   const double dV = dx_ * dx_ * dx_;
-  const double cK = dt_ / (rho_f_ * dV);                           // kg/s → lattice
-  const double cF = dt_ * dt_ / (rho_f_ * dx_ * dx_ * dx_ * dx_);  // N → lattice force
+  // kg/s → lattice, N → lattice force; over a loop step of interval_ fluid steps the fluid
+  // receives the particles' mean force J/T at each of them (T = interval_ Δt): J in all
+  const auto [cK, cF, cFsi, inv_dt] = exchange_units();
   const bool have_acc = ready_ && !p.kdt.empty();
   double pf[3] = {0, 0, 0};
-  const double inv_dt = 1.0 / dt_;
   const std::vector<Stencil>& st = stencils(p);
-  for (std::size_t i = 0; i < p.size(); ++i) {  // serial, slot order: deterministic
-    const Stencil& s = st[i];
-    const double vp = 4.0 / 3.0 * kPi * p.r[i] * p.r[i] * p.r[i] / dV;
-    double d[kD] = {vp, 0, 0, 0, 0};
+  // Each particle's values (φ, β, the reaction), then the scatter: every thread owns a range
+  // of nodes and adds to it, in slot order, every particle's share that falls there. Each
+  // node's sum has the same terms in the same order as one thread's: the same bits for any
+  // thread count.
+  const std::size_t n = p.size();
+  dval_.resize(n * kD);
+#pragma omp parallel for schedule(static) if (n >= 512)
+  for (std::size_t i = 0; i < n; ++i) {
+    double* d = &dval_[i * kD];
+    d[0] = 4.0 / 3.0 * kPi * p.r[i] * p.r[i] * p.r[i] / dV;
+    d[1] = d[2] = d[3] = d[4] = 0;
     if (have_acc) {
-      // J: the impulse the particle received from the hook over the sub-steps of this fluid
+      // J: the impulse the particle received from the hook over the sub-steps of this loop
       // step, drag and resolved stress (the DEM sums both half kicks of every sub-step)
-      const double J[3] = {p.jx[i] * inv_dt, p.jy[i] * inv_dt, p.jz[i] * inv_dt};
-      for (int a = 0; a < 3; ++a) pf[a] += J[a];
       d[1] = p.kdt[i] * inv_dt * cK;  // β: implicit part (semi-implicit), coupling number
-      for (int a = 0; a < 3; ++a) d[2 + a] = -J[a] * cF;
+      d[2] = -(p.jx[i] * inv_dt) * cF;
+      d[3] = -(p.jy[i] * inv_dt) * cF;
+      d[4] = -(p.jz[i] * inv_dt) * cF;
     }
-    for (int k = 0; k < s.count; ++k) {
-      double* o = &dep_[std::size_t(s.node[k]) * kD];
-      for (int q = 0; q < kD; ++q) o[q] += s.w[k] * d[q];
+  }
+  if (have_acc)
+    for (std::size_t i = 0; i < n; ++i) {  // slot order
+      pf[0] += p.jx[i] * inv_dt, pf[1] += p.jy[i] * inv_dt, pf[2] += p.jz[i] * inv_dt;
+    }
+#pragma omp parallel if (n >= 512)
+  {
+    const Index nt = omp_get_num_threads(), t = omp_get_thread_num();
+    const Index lo = nbox * t / nt, hi = nbox * (t + 1) / nt;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Stencil& s = st[i];
+      const double* d = &dval_[i * kD];
+      for (int k = 0; k < s.count; ++k) {
+        const Index b = s.node[k];
+        if (b < lo || b >= hi) continue;
+        double* o = &dep_[std::size_t(b) * kD];
+        for (int q = 0; q < kD; ++q) o[q] += s.w[k] * d[q];
+      }
     }
   }
   if (c_.passes > 0) diffuse(gv, links_, c_.passes, dep_.data(), kD, scratch_);
@@ -729,15 +783,21 @@ void CouplingModule::exchange() {
   }
   eps_min_seen_ = std::min(eps_min_seen_, emin);
   coupling_number_ = std::max(coupling_number_, cmax);
-  if (have_acc) {
+  if (have_acc && interval_sums()) {
+    // An interval over a live fluid: its collisions' velocities are summed by the fluid
+    // (ExchangeFields::usum); the implicit term's momentum is returned once they are known,
+    // after the fluid's steps (post_step, settle_interval), and the balance is closed there.
+    for (auto& v : ex.usum) v.assign(std::size_t(nbox), 0.0);
+    for (int a = 0; a < 3; ++a) pf_pending_[a] = pf[a];
+    pending_ = true;
+  } else if (have_acc) {
     // Momentum given to the fluid with the velocity its next collision will use, against the
     // impulse the particles received (physics.md §3.4): exact for explicit exchange.
     // (explicit exchange: kb = 0, the force does not depend on u: no macroscopic pass)
-    const double cFsi = 1.0 / cF;
     double back[3] = {0, 0, 0};  // N: the implicit term's defect given to the particles
     if (!c_.explicit_exchange) {
       port_->fields(rho_new_, u_new_);
-      return_defect(g, gv, st, cK, cFsi, back);
+      return_defect(g, gv, st, cK, cFsi, nullptr, back);
     }
     // per-row partial sums in parallel, added in row order: the same bits for any thread count
     const Index nx = g.n[0], rows = nbox / nx;
@@ -771,7 +831,7 @@ void CouplingModule::exchange() {
 
 void CouplingModule::return_defect(const fluid::GridView& g, const Grid& gv,
                                    const std::vector<Stencil>& st, double cK, double cFsi,
-                                   double back[3]) {
+                                   const std::vector<double>* usum, double back[3]) {
   // The semi-implicit term gives the fluid kb_b(u_b^n − u_b^{n+1}) besides the spread impulse,
   // while the particles' impulse J was taken with u^n: the pair's total momentum changes by
   // D = Σ_b kb_b(u_b^{n+1} − u_b^n) per step, which accumulates over a transient (issue 17,
@@ -783,37 +843,95 @@ void CouplingModule::return_defect(const fluid::GridView& g, const Grid& gv,
   // implicit damping (stable for any coupling number); the kick is (β Δt/m) ⟨w, Fᵀq⟩, the
   // particle's own drag rate times the fluid's velocity change over the step. Frozen and driven
   // particles keep theirs (their constraint takes momentum anyway).
+  // Over an interval of M collisions with the anchor u^n held, D = Σ_b kb_b Σ_k (u_b^k − u_b^n):
+  // q_b = (Σ_k u_b^k − M u_b^n)/ε_b from the fluid's sums, and the kick is the same (β T/m)
+  // times the interpolated q/M (T = M Δt).
   const fluid::ExchangeFields& ex = *port_->exchange();
   const Index nbox = Index(g.n[0]) * g.n[1] * g.n[2];
+  // The open ends' nodes (an inlet and an outlet) are left out of an interval's return: their
+  // populations are set by the boundary condition after each sweep, so the implicit term never
+  // acts there, and their collisions' velocities are not the macroscopic ones of u_.
+  const double M = usum ? double(interval_) : 1.0;
+  const Index nx = g.n[0];
   q_.assign(3 * std::size_t(nbox), 0.0);
 #pragma omp parallel for schedule(static)
   for (Index b = 0; b < nbox; ++b) {
     if (!g.fluid[b] || ex.kb[b] == 0) continue;
+    if (usum && g.open_x && (b % nx == 0 || b % nx == nx - 1)) continue;
     const double ie = 1 / ex.eps[b];
-    for (int a = 0; a < 3; ++a) q_[3 * b + a] = (u_new_[3 * b + a] - u_[3 * b + a]) * ie;
+    for (int a = 0; a < 3; ++a)
+      q_[3 * b + a] =
+          usum ? (usum[a][b] - M * u_[3 * b + a]) * ie : (u_new_[3 * b + a] - u_[3 * b + a]) * ie;
   }
   if (c_.passes > 0) diffuse(gv, links_, c_.passes, q_.data(), 3, scratch_, true);
   dem::ParticleStore& p = pm_->solver().particles();
-  const double inv_dt = 1.0 / dt_;
+  const double inv_T = 1.0 / (dt_ * M), cb = cFsi / M;
   const std::size_t n = p.size();
   back_.assign(3 * n, 0.0);
 #pragma omp parallel for schedule(static) if (n >= 512)
   for (std::size_t i = 0; i < n; ++i) {
     if (p.flags[i] & (dem::kFrozen | dem::kDriven)) continue;
-    const double beta = p.kdt[i] * inv_dt * cK;  // as deposited (exchange())
+    const double beta = p.kdt[i] * inv_T * cK;  // as deposited (exchange())
     if (beta == 0) continue;
     const Stencil& s = st[i];
     double w[3] = {0, 0, 0};
     for (int k = 0; k < s.count; ++k)
       for (int a = 0; a < 3; ++a) w[a] += s.w[k] * q_[3 * std::size_t(s.node[k]) + a];
-    for (int a = 0; a < 3; ++a) back_[3 * i + a] = beta * w[a] * cFsi;  // N
-    const double dv = dt_ * p.inv_m[i];  // N → m/s over the fluid step
+    for (int a = 0; a < 3; ++a) back_[3 * i + a] = beta * w[a] * cb;  // N, mean over T
+    const double dv = dt_ * M * p.inv_m[i];  // N → m/s over the loop step
     p.vx[i] += dv * back_[3 * i];
     p.vy[i] += dv * back_[3 * i + 1];
     if (g.dim == 3) p.vz[i] += dv * back_[3 * i + 2];
   }
   for (std::size_t i = 0; i < n; ++i)  // slot order: the same bits for any thread count
     for (int a = 0; a < 3; ++a) back[a] += back_[3 * i + a];
+}
+
+void CouplingModule::settle_interval() {
+  pending_ = false;
+  const fluid::GridView g = port_->grid();
+  const Grid gv = grid_view();
+  const dem::ParticleStore& p = pm_->solver().particles();
+  const std::vector<Stencil>& st = stencils(p);  // the positions of the exchange
+  const auto [cK, cF, cFsi, inv_T] = exchange_units();
+  (void)cF, (void)inv_T;
+  const fluid::ExchangeFields& ex = *port_->exchange();
+  double back[3] = {0, 0, 0};
+  return_defect(g, gv, st, cK, cFsi, ex.usum, back);
+  // The fluid's momentum from the exchange over the interval, per collision k:
+  // f_b − ε_b·hold − kb_b u_b^k, summed over the M collisions (M f − kb Σ_k u^k), as a mean
+  // force; rows in parallel, added in row order (the same bits for any thread count).
+  const double M = double(interval_);
+  const double hl = cF * dx_ * dx_ * dx_;
+  const double hold_lu[3] = {hold_[0] * hl, hold_[1] * hl, hold_[2] * hl};
+  const Index nbox = Index(g.n[0]) * g.n[1] * g.n[2];
+  const Index nx = g.n[0], rows = nbox / nx;
+  std::vector<std::array<double, 3>> part(std::size_t(rows), {0, 0, 0});
+#pragma omp parallel for schedule(static)
+  for (Index r = 0; r < rows; ++r) {
+    std::array<double, 3> sum{0, 0, 0};
+    for (Index b = r * nx; b < (r + 1) * nx; ++b) {
+      if (!g.fluid[b]) continue;
+      // the open ends: the boundary condition replaces their populations, and return_defect
+      // leaves them out; the balance counts what the exchange gave there at the anchor u^n
+      const bool open = g.open_x && (b == r * nx || b == (r + 1) * nx - 1);
+      const double e = ex.eps[b], kb = ex.kb[b];
+      const double f[3] = {ex.fx[b], ex.fy[b], ex.fz[b]};
+      for (int a = 0; a < 3; ++a)
+        sum[a] += (M * (f[a] - e * hold_lu[a]) - kb * (open ? M * u_[3 * b + a] : ex.usum[a][b])) *
+                  (cFsi / M);
+    }
+    part[std::size_t(r)] = sum;
+  }
+  double ff[3] = {0, 0, 0};
+  for (const auto& v : part)
+    for (int a = 0; a < 3; ++a) ff[a] += v[a];
+  double num = 0;
+  for (int a = 0; a < 3; ++a) {
+    particle_force_[a] = pf_pending_[a] + back[a];
+    num += (ff[a] + particle_force_[a]) * (ff[a] + particle_force_[a]);
+  }
+  defect_ = std::sqrt(num);
 }
 
 // ------------------------------------------------------------------ checkpoint
@@ -972,11 +1090,15 @@ void CouplingModule::check_health(long step) const {
           "coupling fields not finite at step {}: node {} has ε = {:g}, β/ε = {:g}, f = ({:g}, "
           "{:g}, {:g}) (lattice units); check the particles' velocities and the drag closure",
           step, b, ex.eps[b], ex.kb[b], ex.fx[b], ex.fy[b], ex.fz[b]));
-  if (c_.explicit_exchange && coupling_number_ > 1)
+  // Explicit: the fluid's force is held over the loop step (interval_ fluid steps), so the
+  // number that must stay below 1 is β·T/(ρ_f ε), T = interval_·Δt.
+  if (c_.explicit_exchange && coupling_number_ * double(interval_) > 1)
     throw WatchdogError(fmt::format(
-        "explicit coupling unstable at step {}: coupling number β·Δt/(ρ_f ε) = {:.3g} > 1; use "
-        "coupling.exchange = \"semi_implicit\" or widen the kernel (coupling.filter_passes)",
-        step, coupling_number_));
+        "explicit coupling unstable at step {}: coupling number β·Δt/(ρ_f ε) = {:.3g}{} > 1; use "
+        "coupling.exchange = \"semi_implicit\"{} or widen the kernel (coupling.filter_passes)",
+        step, coupling_number_,
+        interval_ > 1 ? fmt::format(" × coupling interval {}", interval_) : std::string{},
+        interval_ > 1 ? ", a shorter coupling.interval" : ""));
 }
 
 void CouplingModule::report_paper_groups(Report& r, double U_max, double d) const {
@@ -1007,16 +1129,28 @@ void CouplingModule::report(Report& r) const {
   const double tau_p = rho_p * d * d / (18 * mu_);
   r.add("particle relaxation time τp", tau_p, "s", "ρp d²/(18μ)");
   r.add("fluid step / τp", dt_ / tau_p, "-", "drag integrated exactly: any value is stable");
-  if (frozen_fluid())
+  {
+    const std::string what =
+        frozen_fluid()
+            ? std::string("the fluid is frozen: the drag is refreshed once per loop step")
+        : interval_sums()
+            ? std::string(
+                  "a live fluid: node fields, drag and exchange once per interval; the "
+                  "implicit term's momentum returned from the fluid's velocity sums")
+        : !c_.drag_per_fluid_step
+            ? std::string("1: a live fluid with drag_update = \"sub_step\"")
+            : std::string("a live fluid: node fields, drag and exchange once per interval");
     r.add("coupling interval", double(interval_), "fluid steps",
-          interval_given_ > 0
-              ? std::string("coupling.interval (the fluid is frozen: the drag is refreshed once "
-                            "per loop step)")
-          : u_max_ > 0
-              ? fmt::format("auto: largest with U_max·interval·Δt ≤ {:g} Δx (U_max = {:.4g} m/s): "
-                            "a particle moves ≤ {:.3g} Δx between drag refreshes",
-                            kIntervalDisplacement, u_max_, u_max_ * double(interval_) * dt_ / dx_)
-              : std::string("auto: no analytic flow speed, 1"));
+          interval_given_ > 0 ? fmt::format("coupling.interval ({})", what)
+          : frozen_fluid() || c_.drag_per_fluid_step
+              ? (u_max_ > 0 ? fmt::format("auto: largest with U_max·interval·Δt ≤ {:g} Δx (U_max = "
+                                          "{:.4g} m/s): a particle moves ≤ {:.3g} Δx between "
+                                          "refreshes; {}",
+                                          kIntervalDisplacement, u_max_,
+                                          u_max_ * double(interval_) * dt_ / dx_, what)
+                            : fmt::format("auto: no analytic flow speed, 1; {}", what))
+              : what);
+  }
   // flow scale: the developed profile at the centre of the section (choose_interval's)
   const double U = u_max_;
   if (U > 0) {

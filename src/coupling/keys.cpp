@@ -54,11 +54,14 @@ void declare_keys(scene::Schema& s) {
       .fallback(std::string("sub_step"))
       .choices({"sub_step", "fluid_step"});
   s.string("coupling.interval",
-           "fluid steps per loop step (the drag's refresh interval) over a frozen fluid (one_way "
-           "with fluid_field = analytic or steady): auto (the largest with U_max·interval·Δt ≤ "
-           "0.02 Δx, printed by check) or a positive integer; a live fluid steps every fluid "
-           "step (1)")
-      .fallback(std::string("auto"));
+           "fluid steps per loop step: the node fields, the drag and (two-way) the exchange are "
+           "refreshed once per interval, as CFDEM couples every N DEM steps. auto (the largest "
+           "with U_max·interval·Δt ≤ 0.02 Δx, printed by check) or a positive integer. Over a "
+           "live fluid (lbm, two_way) it needs drag_update = fluid_step (else 1); the fluid "
+           "then receives the particles' impulse of the interval spread over its steps, and the "
+           "semi-implicit term's momentum is returned to the particles: exact over a run")
+      .fallback(std::string("auto"))
+      .or_integer();
   s.boolean("coupling.stress_forces",
             "pressure-gradient and viscous-stress forces V_p ∇·σ on the particles (model A); "
             "zero with fluid_field = analytic (developed flow: ∇·σ + ρ_f G = 0)")

@@ -152,12 +152,19 @@ class FluidModule final : public scene::Module, public FluidPort {
     if (std::abs(dt_s - c_.dt) > 1e-9 * c_.dt)
       throw std::logic_error("the fluid step is fixed by tau, dx and the viscosity");
   }
+  /// A loop step of several fluid steps (the coupling's interval over a live fluid): the fluid
+  /// takes all of them in its step().
+  void set_loop_dt(double dt_s) override {
+    loop_steps_ = std::max<long>(1, std::lround(dt_s / c_.dt));
+  }
   void step() override {
     if (frozen_) return;
-    solver_->step();
-    ++steps_;
+    for (long k = 0; k < loop_steps_; ++k) solver_->step();
+    steps_ += loop_steps_;
   }
-  double cell_updates_per_step() const override { return frozen_ ? 0.0 : double(fluid_nodes_); }
+  double cell_updates_per_step() const override {
+    return frozen_ ? 0.0 : double(fluid_nodes_) * double(loop_steps_);
+  }
 
   // FluidPort (the coupling's view)
   GridView grid() const override {
@@ -172,6 +179,7 @@ class FluidModule final : public scene::Module, public FluidPort {
     g.mu = c_.mu;
     g.G = c_.G;
     g.fluid = box_fluid_.data();
+    g.open_x = c_.open;
     return g;
   }
   void fields(std::vector<double>& rho, std::vector<double>& u) const override {
@@ -320,6 +328,8 @@ class FluidModule final : public scene::Module, public FluidPort {
       s.put("fluid/exchange/fx", x.fx);
       s.put("fluid/exchange/fy", x.fy);
       s.put("fluid/exchange/fz", x.fz);
+      if (!x.usum[0].empty())
+        for (int c = 0; c < 3; ++c) s.put(fmt::format("fluid/exchange/usum{}", c), x.usum[c]);
     }
   }
   void load(const io::State& s) override {
@@ -339,6 +349,13 @@ class FluidModule final : public scene::Module, public FluidPort {
       x.fx = s.get<double>("fluid/exchange/fx", n);
       x.fy = s.get<double>("fluid/exchange/fy", n);
       x.fz = s.get<double>("fluid/exchange/fz", n);
+      for (int c = 0; c < 3; ++c) {
+        const std::string key = fmt::format("fluid/exchange/usum{}", c);
+        if (s.has(key))
+          x.usum[c] = s.get<double>(key, n);
+        else
+          x.usum[c].clear();
+      }
     }
   }
 
@@ -384,6 +401,7 @@ class FluidModule final : public scene::Module, public FluidPort {
   std::vector<std::uint8_t> box_fluid_;  ///< fluid flag per box node (the coupling's view)
   std::shared_ptr<ExchangeFields> exchange_;
   bool frozen_ = false, want_exchange_ = false;
+  long loop_steps_ = 1;  ///< fluid steps per loop step (set_loop_dt)
   std::unique_ptr<Solver> solver_;
   double mass0_ = 0;
   long steps_ = 0;

@@ -491,11 +491,34 @@ class SolverImpl final : public Solver {
   struct Aux {
     const double *eps = nullptr, *lin = nullptr, *quad = nullptr;
     const double *fx = nullptr, *fy = nullptr, *fz = nullptr;
+    double* usum[3] = {nullptr, nullptr, nullptr};  ///< ExchangeFields::usum, when kept
     Aux at(Index o) const {
-      auto sh = [o](const double* q) { return q ? q + o : nullptr; };
-      return {sh(eps), sh(lin), sh(quad), sh(fx), sh(fy), sh(fz)};
+      auto sh = [o](auto* q) { return q ? q + o : nullptr; };
+      return {sh(eps),
+              sh(lin),
+              sh(quad),
+              sh(fx),
+              sh(fy),
+              sh(fz),
+              {sh(usum[0]), sh(usum[1]), sh(usum[2])}};
     }
   };
+
+  /// The coupled sweep adds the velocity each collision used to ExchangeFields::usum when the
+  /// coupling keeps it (a branch per group, taken the same way for a whole sweep).
+  template <Feature kF, class V>
+  static inline __attribute__((always_inline)) auto velocity_sink(const Aux& x, int o) {
+    return [&x, o ](const V* u) __attribute__((always_inline)) {
+      if constexpr (kF == Feature::kCoupled) {
+        if (x.usum[0]) {
+          for (int a = 0; a < D; ++a)
+            simd::store(x.usum[a] + o, simd::load<V>(x.usum[a] + o) + u[a]);
+        }
+      } else {
+        (void)u;
+      }
+    };
+  }
 
   template <Feature kF, class V>
   static inline __attribute__((always_inline)) PorousCell<V> load_cell(const Aux& x, int o) {
@@ -544,7 +567,7 @@ class SolverImpl final : public Solver {
         else
           simd::store(s[L::opp[q]] + x, v);
       };
-      collide_trt_pairs<L, kF, V>(ld, st, coll, g, p);
+      collide_trt_pairs<L, kF, V>(ld, st, coll, g, p, velocity_sink<kF, V>(aux, x));
       return;
     }
     V f[Q], fo[Q];
@@ -553,7 +576,7 @@ class SolverImpl final : public Solver {
       f[q] = simd::load<V>(s[q] + x);
     });
     const PorousCell<V> p = load_cell<kF, V>(aux, x);
-    collide<L, Coll, kF>(f, fo, coll, g, p);
+    collide<L, Coll, kF>(f, fo, coll, g, p, velocity_sink<kF, V>(aux, x));
     static_for<Q>([&](auto ic) {
       constexpr int q = decltype(ic)::value;
       if constexpr (kNT && !std::is_same_v<V, double>)
@@ -589,6 +612,8 @@ class SolverImpl final : public Solver {
       const ExchangeFields& e = *s_.exchange;
       a.eps = e.eps.data(), a.lin = e.kb.data();
       a.fx = e.fx.data(), a.fy = e.fy.data(), a.fz = e.fz.data();
+      if (!e.usum[0].empty())
+        for (int c = 0; c < 3; ++c) a.usum[c] = s_.exchange->usum[c].data();
     }
     return a;
   }

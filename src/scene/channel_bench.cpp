@@ -170,6 +170,11 @@ class TimedModule final : public Module {
     m_->substeps(count);
     seconds += since(t0);
   }
+  void post_step() override {
+    const auto t0 = Clock::now();
+    m_->post_step();
+    seconds += since(t0);
+  }
   double cell_updates_per_step() const override { return m_->cell_updates_per_step(); }
   double particle_updates_per_step() const override { return m_->particle_updates_per_step(); }
   std::vector<std::string> write_frame(const std::filesystem::path& dir, long frame) override {

@@ -227,9 +227,9 @@ std::string Schema::markdown() const {
                             ? "`" + format_value(k.fallback) + "`"
                         : !k.fallback_doc.empty() ? k.fallback_doc
                                                   : "(unset)";
-      md +=
-          fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.key.substr(dot + 1),
-                      type_name(k.type), k.unit.empty() ? "-" : k.unit, def, range_text(k), k.doc);
+      md += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", k.key.substr(dot + 1),
+                        k.integer_text ? "string or integer" : type_name(k.type),
+                        k.unit.empty() ? "-" : k.unit, def, range_text(k), k.doc);
     }
   }
   return md;
@@ -285,7 +285,9 @@ struct Parser {
 
   Value convert(const KeySpec& s, const toml::node& n, const std::string& loc) {
     auto wrong = [&]() {
-      fail(s.key, loc, fmt::format("wrong type: expected {}", type_name(s.type)));
+      fail(s.key, loc,
+           fmt::format("wrong type: expected {}",
+                       s.integer_text ? "a string or an integer" : type_name(s.type)));
     };
     switch (s.type) {
       case ValueType::kReal: {
@@ -304,6 +306,7 @@ struct Parser {
         if (!n.is_boolean()) wrong();
         return n.as_boolean()->get();
       case ValueType::kString: {
+        if (s.integer_text && n.is_integer()) return std::to_string(n.as_integer()->get());
         if (!n.is_string()) wrong();
         std::string v = n.as_string()->get();
         check_choice(s, v, loc);

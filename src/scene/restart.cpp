@@ -169,6 +169,9 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
     };
     const char* legacy = legacy_value(k);
     if (la.empty() && legacy && value(lb) == legacy) continue;
+    // coupling.interval: a checkpoint's auto continues with the count auto chose then (its
+    // loop step, which check_loop_step compares with this deck's)
+    if (k == "coupling.interval" && value(la) == "\"auto\"" && value(lb) != "\"auto\"") continue;
     if (la.empty() && legacy) {
       std::string bare = legacy;
       bare.erase(std::remove(bare.begin(), bare.end(), '"'), bare.end());
@@ -195,6 +198,25 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
 
 long checkpoint_step(const io::State& s) {
   return static_cast<long>(s.integer("loop/step"));
+}
+
+void check_loop_step(const io::State& s, const Scene& scene, const std::filesystem::path& file) {
+  const long step = checkpoint_step(s);
+  if (step <= 0 || !s.has("loop/time")) return;
+  const double dt_ck = s.get<double>("loop/time", 1)[0] / double(step);
+  if (std::abs(dt_ck - scene.dt) <= 1e-9 * scene.dt) return;
+  const long iv = scene.coupling ? scene.coupling->loop_interval() : 1;
+  const double fluid_dt = scene.dt / double(iv);
+  const long was = std::lround(dt_ck / fluid_dt);
+  throw io::StateError(fmt::format(
+      "checkpoint '{}' was written with a loop step of {:.6g} s ({} fluid steps), this deck's is "
+      "{:.6g} s ({} fluid steps{}); --set coupling.interval={} continues "
+      "it as written",
+      file.string(), dt_ck, was, scene.dt, iv,
+      scene.coupling ? "; coupling.interval = auto takes several over a live fluid with "
+                       "drag_update = \"fluid_step\""
+                     : "",
+      was));
 }
 
 StopSignals::StopSignals() {
@@ -253,6 +275,7 @@ std::string restart_mismatch(const Deck& deck, const std::filesystem::path& chec
     const io::State s = io::read_checkpoint(checkpoint);
     detail::check_meta(s, deck, checkpoint);
     const Scene scene = build_scene(deck);
+    detail::check_loop_step(s, scene, checkpoint);
     const long step = detail::checkpoint_step(s);
     if (step > scene.steps)
       return fmt::format(

@@ -8,6 +8,10 @@
 #include "lbdem/io/state.hpp"
 #include "lbdem/scene/deck.hpp"
 
+namespace lbdem::scene {
+struct Scene;
+}
+
 namespace lbdem::scene::detail {
 
 /// meta/deck_physics (deck_physics()), meta/deck_fingerprint (its checksum, hex),
@@ -20,6 +24,11 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
 
 /// The loop step a checkpoint was written after (loop/step).
 long checkpoint_step(const io::State& s);
+/// The checkpoint's loop step (loop/time over loop/step) must be this scene's: a checkpoint of a
+/// run whose coupling interval differed (auto chose 1 over a live fluid before lbdem took
+/// coupling intervals there) would otherwise continue at the wrong time. Throws StateError
+/// naming the --set that continues it.
+void check_loop_step(const io::State& s, const Scene& scene, const std::filesystem::path& file);
 
 /// SIGINT and SIGTERM set a flag (nothing else happens in the handler) while one of these
 /// lives; a second signal writes the kill record (set_kill_record) and ends the process by the

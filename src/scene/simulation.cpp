@@ -302,6 +302,7 @@ void Scene::step() {
   if (particles) particles->substeps(n_sub);
   if (coupling) coupling->step();
   if (fluid) fluid->step();
+  for (Module* m : all()) m->post_step();
   if (analysis) analysis->step();
 }
 
@@ -366,6 +367,7 @@ int run(const Deck& deck, const RunOptions& opt) {
     try {
       ck = io::read_checkpoint(opt.restart);
       detail::check_meta(ck, deck, opt.restart);
+      detail::check_loop_step(ck, scene, opt.restart);
       step0 = detail::checkpoint_step(ck);
     } catch (const io::StateError& e) {
       fmt::print(stderr, "lbdem: cannot restart: {}\n", e.what());

@@ -121,22 +121,32 @@ inline __attribute__((always_inline)) void cell_velocity(const V* ft, const doub
   velocity_from_moments<L, kF>(drho, jx, jy, jz, G, p, rho, u, a);
 }
 
-template <class L, Feature kF, class V, class Ld, class St>
+template <class L, Feature kF, class V, class Ld, class St, class OnU>
 inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, const Trt& coll,
                                                              const double* G,
-                                                             const PorousCell<V>& p);
+                                                             const PorousCell<V>& p, OnU&& on_u);
+
+/// No use for the cell's velocity (collide_trt_pairs, collide).
+struct IgnoreVelocity {
+  template <class V>
+  void operator()(const V*) const {}
+};
 
 /// One collision on shifted populations: f̃ (pre-collision) → f̃o (post-collision), f̃ = f − w.
 /// TRT is the pair form of the fused sweep (collide_trt_pairs), so there is one TRT operator.
-template <class L, class Coll, Feature kF, class V>
+/// on_u(u) sees the velocity the collision used (the coupling's interval sums).
+template <class L, class Coll, Feature kF, class V, class OnU = IgnoreVelocity>
 inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll& coll,
-                                                   const double* G, const PorousCell<V>& p) {
+                                                   const double* G, const PorousCell<V>& p,
+                                                   OnU&& on_u = {}) {
   if constexpr (!std::is_same_v<Coll, Bgk>) {
     collide_trt_pairs<L, kF, V>([&](auto qc) { return f[decltype(qc)::value]; },
-                                [&](auto qc, V v) { fo[decltype(qc)::value] = v; }, coll, G, p);
+                                [&](auto qc, V v) { fo[decltype(qc)::value] = v; }, coll, G, p,
+                                on_u);
   } else {
     V drho, rho, u[3], a[3];
     cell_velocity<L, kF>(f, G, p, drho, rho, u, a);
+    on_u(static_cast<const V*>(u));
     const auto [inv_eps, usq, au] = cell_terms<L, kF>(u, a, p);
     constexpr bool kSrc = kF != Feature::kPlain;
     const double om = coll.omega;
@@ -163,10 +173,10 @@ inline __attribute__((always_inline)) void collide(const V* f, V* fo, const Coll
 /// chains), and the relaxation reloads each pair (cheap L1 hits) instead of keeping all Q
 /// populations in registers. Its arithmetic order is fixed at compile time (results do not
 /// depend on the thread count).
-template <class L, Feature kF, class V, class Ld, class St>
+template <class L, Feature kF, class V, class Ld, class St, class OnU>
 inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, const Trt& coll,
                                                              const double* G,
-                                                             const PorousCell<V>& p) {
+                                                             const PorousCell<V>& p, OnU&& on_u) {
   V r0 = ld(std::integral_constant<int, 0>{}), r1 = V{};
   V jx0 = V{}, jx1 = V{}, jy0 = V{}, jy1 = V{}, jz0 = V{}, jz1 = V{};
   int np = 0, nx = 0, ny = 0, nz = 0;
@@ -203,6 +213,7 @@ inline __attribute__((always_inline)) void collide_trt_pairs(Ld&& ld, St&& st, c
   asm volatile("" ::: "memory");
   V rho, u[3], a[3];
   velocity_from_moments<L, kF>(drho, jx0 + jx1, jy0 + jy1, jz0 + jz1, G, p, rho, u, a);
+  on_u(static_cast<const V*>(u));
   const auto [inv_eps, usq, au] = cell_terms<L, kF>(u, a, p);
   constexpr bool kSrc = kF != Feature::kPlain;
   const double op = coll.omega_p, om = coll.omega_m;

@@ -21,6 +21,9 @@ struct GridView {
   double rho_f = 1000, mu = 1e-3;       ///< kg/m³, Pa s
   std::array<double, 3> G{0, 0, 0};     ///< lattice body acceleration on the fluid
   const std::uint8_t* fluid = nullptr;  ///< per box node (x fastest): 1 fluid, 0 solid
+  /// The x ends are an inlet and an outlet: their nodes' post-collision populations are set
+  /// by the boundary condition after every sweep (what their collision used is discarded).
+  bool open_x = false;
 };
 
 class FluidPort {

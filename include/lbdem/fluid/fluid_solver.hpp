@@ -31,6 +31,11 @@ namespace lbdem::fluid {
 /// superficial velocity) and explicit force density f (β v̄_p + non-drag reactions).
 struct ExchangeFields {
   std::vector<double> eps, kb, fx, fy, fz;
+  /// Σ over the collisions since the coupling last cleared them of the implicit velocity u each
+  /// collision used (3 rows, lattice units): kept only while the coupling asks for it (a
+  /// coupling interval over a live fluid, semi-implicit), empty otherwise. The coupling returns
+  /// the implicit term's momentum Σ kb (u − u_anchor) of an interval from it.
+  std::vector<double> usum[3];
   void resize(Index nbox) {
     eps.assign(nbox, 1.0);
     for (auto* v : {&kb, &fx, &fy, &fz}) v->assign(nbox, 0.0);
@@ -60,7 +65,7 @@ struct SolverSetup {
   double rho_out = 1;
   bool nontemporal = true;  ///< streaming stores in the sweep (when compiled with AVX)
   /// Coupled (two-way) sweep: the coupling's fields, read at every step; null: not coupled.
-  std::shared_ptr<const ExchangeFields> exchange;
+  std::shared_ptr<ExchangeFields> exchange;  ///< read; the sweep adds to usum
 };
 
 /// Type-erased interface so the module and the bench can hold any instantiation.

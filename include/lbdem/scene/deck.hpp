@@ -30,6 +30,7 @@ struct KeySpec {
   bool min_exclusive = false, max_exclusive = false;
   std::vector<std::string> choices;  ///< allowed strings (list elements too)
   std::size_t min_len = 0, max_len = static_cast<std::size_t>(-1);  ///< list lengths
+  bool integer_text = false;  ///< a string key that also takes an integer (as its decimal text)
 };
 
 struct TableSpec {
@@ -82,6 +83,11 @@ class KeyBuilder {
   }
   KeyBuilder& choices(std::vector<std::string> c) {
     s_.choices = std::move(c);
+    return *this;
+  }
+  /// A string key ("auto" or a count) that also takes a TOML integer: interval = 4.
+  KeyBuilder& or_integer() {
+    s_.integer_text = true;
     return *this;
   }
   KeyBuilder& length(std::size_t lo, std::size_t hi) {

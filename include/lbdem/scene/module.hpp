@@ -51,6 +51,9 @@ class Module {
   virtual void set_dt(double dt_s) = 0;
   /// Advance by one step.
   virtual void step() = 0;
+  /// Called after the fluid's step of every loop step, before the analysis (the coupling closes
+  /// an interval's momentum balance there, so output and checkpoints see it closed).
+  virtual void post_step() {}
   /// Advance by `count` steps (the particles' sub-steps of one loop step): step() `count` times
   /// unless the module has a faster way to the same answer (the particles' multi-rate windows).
   virtual void substeps(long count) {

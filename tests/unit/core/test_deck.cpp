@@ -22,6 +22,7 @@ Schema test_schema() {
   s.real("fluid.inlet.velocity", "m/s", "mean velocity").required().at_least(0);
   s.table("particles", "dem");
   s.real("particles.diameter", "m", "d").required().above(0);
+  s.string("fluid.every", "auto or a count").fallback(std::string("auto")).or_integer();
   return s;
 }
 
@@ -68,6 +69,20 @@ TEST(Deck, WrongType) {
   EXPECT_NE(e.find("expected number"), std::string::npos) << e;
   EXPECT_NE(error_of("[simulation]\ndimension = 2.5\n").find("expected integer"),
             std::string::npos);
+}
+
+// A string key that also takes an integer ("auto" or a count, as coupling.interval): the deck's
+// integer and a --set integer read as its decimal text; anything else is still a type error.
+TEST(Deck, StringOrIntegerKey) {
+  const Schema schema = test_schema();
+  const std::string base = "[simulation]\ndimension = 2\n[fluid]\n";
+  EXPECT_EQ(Deck::from_string(base, schema).string("fluid.every"), "auto");
+  EXPECT_EQ(Deck::from_string(base + "every = 4\n", schema).string("fluid.every"), "4");
+  EXPECT_EQ(Deck::from_string(base + "every = \"7\"\n", schema).string("fluid.every"), "7");
+  EXPECT_EQ(Deck::from_string(base, schema, {"fluid.every=12"}).string("fluid.every"), "12");
+  const std::string e = error_of(base + "every = 2.5\n");
+  EXPECT_NE(e.find("fluid.every"), std::string::npos) << e;
+  EXPECT_NE(e.find("a string or an integer"), std::string::npos) << e;
 }
 
 TEST(Deck, MissingRequired) {

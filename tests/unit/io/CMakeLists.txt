@@ -56,6 +56,11 @@ if(LBDEM_SYSTEM_PYTHON)
            COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_tau_study.py
                    ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/tau_study)
   set_tests_properties(test_tau_study PROPERTIES LABELS unit TIMEOUT 60)
+  # tools/interval_study.py (the coupling interval's table of docs/coupling.md), likewise
+  add_test(NAME test_interval_study
+           COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_interval_study.py
+                   ${PROJECT_SOURCE_DIR}/tools ${CMAKE_CURRENT_BINARY_DIR}/interval_study)
+  set_tests_properties(test_interval_study PROPERTIES LABELS unit TIMEOUT 60)
   # tools/validation_report.py's reading of the VALIDATION lines
   add_test(NAME test_validation_report
            COMMAND ${LBDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_validation_report.py

@@ -189,6 +189,7 @@ TEST(AnalysisChannel, ProfilesMatchPoiseuilleInEveryBin) {
     for (long q = 0; q < s.n_sub; ++q) s.particles->step();
     s.coupling->step();
     s.fluid->step();
+    for (scene::Module* m : s.all()) m->post_step();
     const auto a0 = std::chrono::steady_clock::now();
     s.analysis->step();
     analysis_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - a0).count();

@@ -46,7 +46,10 @@ PipeRun run_pipe(const std::string& update, bool multirate) {
   Coupled c = Coupled::from_text(
       scene::channel_bench_deck("pipe3d", kSteps),
       {fmt::format("geometry.length={:.17g}", kL), "coupling.drag_update=\"" + update + "\"",
-       fmt::format("particles.time_step.multirate={}", multirate)});
+       fmt::format("particles.time_step.multirate={}", multirate),
+       // one fluid step per loop step: this test is about holding K within it (the coupling
+       // interval, auto with fluid_step, is tools/interval_study.py's and test_two_way's)
+       "coupling.interval=1"});
   c.initialize();
   c.run(kSteps);
   PipeRun r;

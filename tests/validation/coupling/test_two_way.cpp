@@ -105,6 +105,7 @@ struct SplitStep {
   }
   void fluid() {
     c.scene.fluid->step();
+    for (scene::Module* m : c.scene.all()) m->post_step();
     ++c.steps_done;
     if (c.steps_done % 100 == 0)
       for (scene::Module* m : c.scene.all()) m->check_health(c.steps_done);
@@ -444,7 +445,7 @@ TEST(TwoWayValidation, MomentumSemiImplicitDefect) {
 /// transient, and it never decayed. Now the accumulated change of the total momentum over 1 200
 /// fluid steps must be round-off against the impulse exchanged over them, Σ_n |F_n| Δt:
 /// ≤ 1e-10 (sums of ~500 node and 216 particle terms per step, 1 200 steps: ~1e-13 expected).
-std::string settling_suspension(double phi) {
+std::string settling_suspension(double phi, const std::string& extra = "") {
   const int n = 8;
   const double dx = 10e-6, L = n * dx, vp = phi * L * L * L / 216;
   return box_deck(n, dx,
@@ -464,8 +465,62 @@ mode = "two_way"
 drag = "beetstra"
 buoyancy = true
 hold_suspension = true
+{extra}
 )",
-                              fmt::arg("d", std::cbrt(6 * vp / kPi))));
+                              fmt::arg("d", std::cbrt(6 * vp / kPi)), fmt::arg("extra", extra)));
+}
+
+/// The accumulated drift of the total momentum over `fluid_steps` against the impulse exchanged.
+struct RunDrift {
+  double err = 0, drift = 0, p_particles = 0, exchanged = 0;
+};
+RunDrift run_drift(Coupled& c, long fluid_steps) {
+  const fluid::GridView g = c.fluid().grid();
+  const double T = c.scene.dt;  // a loop step: the coupling interval's fluid steps
+  const long loops = std::lround(double(fluid_steps) * g.dt / T);
+  const Momenta m0 = momenta(c);
+  RunDrift r;
+  for (long n = 0; n < loops; ++n) {
+    c.run(1);
+    const auto row = c.series();
+    r.exchanged += std::hypot(row.at("coupling_force_x"), row.at("coupling_force_y"),
+                              row.at("coupling_force_z")) *
+                   T;
+    const Momenta m = momenta(c);
+    r.drift =
+        std::hypot(m.total(0) - m0.total(0), m.total(1) - m0.total(1), m.total(2) - m0.total(2));
+    r.p_particles = std::hypot(m.particles[0], m.particles[1], m.particles[2]);
+  }
+  r.err = r.drift / r.exchanged;
+  return r;
+}
+
+/// Issue 17, item 2: a coupling interval over the live fluid (several fluid steps per loop step,
+/// the drag held over it). The fluid receives the particles' impulse of the interval spread over
+/// its steps, and the implicit term's momentum (its anchor held over the interval) is returned
+/// from the fluid's own sums of the velocities its collisions used: the same round-off bound as
+/// one step per exchange. Explicit exchange too, where its coupling number over the interval
+/// allows it: φ = 0.15 has 2.4 per fluid step here (unstable at any interval), φ = 0.01 0.41,
+/// so 2 fluid steps per interval (0.82).
+TEST(TwoWayValidation, MomentumExactOverATransientWithACouplingInterval) {
+  Threads one(1);
+  for (const std::string exchange : {"semi_implicit", "explicit"}) {
+    const bool ex = exchange == "explicit";
+    const long M = ex ? 2 : 4;
+    Coupled c = Coupled::from_text(settling_suspension(
+        ex ? 0.01 : 0.15,
+        fmt::format("drag_update = \"fluid_step\"\ninterval = \"{}\"\nexchange = \"{}\"", M,
+                    exchange)));
+    c.initialize();
+    ASSERT_EQ(c.scene.coupling->loop_interval(), M);
+    const RunDrift r = run_drift(c, 1200);
+    print_validation(fmt::format("two_way_interval_momentum_run_{}", exchange), r.err, c.wall_s,
+                     fmt::format("fluid_steps=1200 interval={} drift_Ns={:.3g} particles_Ns={:.3g} "
+                                 "exchanged_Ns={:.3g}",
+                                 M, r.drift, r.p_particles, r.exchanged));
+    EXPECT_LE(r.err, 1e-10) << exchange;
+    EXPECT_GT(r.p_particles, 1e3 * r.drift) << "the particles settle: a real transient";
+  }
 }
 
 TEST(TwoWayValidation, MomentumSemiImplicitExactOverATransient) {

@@ -317,9 +317,36 @@ TEST(Restart, UnusableCheckpointsAreRefused) {
                 scene::Deck::from_file(input(kDemBox.deck), scene::full_schema(), legacy),
                 dir / "old.h5"),
             "");
+  // A two-way checkpoint of a binary whose coupling.interval = auto took one fluid step per loop
+  // step over a live fluid (now: several with drag_update = fluid_step): its loop step differs
+  // from this deck's, so it is refused with the --set that continues it, and that --set works.
+  {
+    Case held = kPipe;
+    held.sets.push_back("coupling.drag_update=\"fluid_step\"");
+    ASSERT_EQ(run(held, 4, 1, dir / "g").rc, kExitOk);
+    io::State two = io::read_checkpoint(dir / "g/checkpoint.h5");
+    std::vector<std::string> hs = held.sets;
+    hs.push_back("simulation.steps=40");
+    const scene::Deck now = scene::Deck::from_file(input(held.deck), scene::full_schema(), hs);
+    const scene::Scene sc = scene::build_scene(now);
+    const long iv = sc.coupling->loop_interval();
+    ASSERT_GT(iv, 1) << "auto takes several fluid steps here";
+    const double fluid_dt = sc.dt / double(iv);
+    two.put_scalar("loop/time", 4 * fluid_dt);  // 4 loop steps of one fluid step each
+    io::write_checkpoint(dir / "old_interval.h5", two);
+    const std::string why_iv = scene::restart_mismatch(now, dir / "old_interval.h5");
+    EXPECT_NE(why_iv.find("--set coupling.interval=1 continues it"), std::string::npos) << why_iv;
+    hs.push_back("coupling.interval=1");
+    EXPECT_EQ(
+        scene::restart_mismatch(scene::Deck::from_file(input(held.deck), scene::full_schema(), hs),
+                                dir / "old_interval.h5"),
+        "");
+    // and the real checkpoint continues at the deck's own interval
+    EXPECT_EQ(scene::restart_mismatch(now, dir / "g/checkpoint.h5"), "");
+  }
   print_pass_line("restart_unusable_checkpoints_refused",
                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                  "cases=deck,beyond_end,at_end,truncated,legacy_keys");
+                  "cases=deck,beyond_end,at_end,truncated,legacy_keys,legacy_interval");
 }
 
 }  // namespace
