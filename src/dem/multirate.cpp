@@ -8,12 +8,14 @@
 // Safety (no missed contact): a free particle's displacement over the window is bounded by
 // d_i = T·max(|v|, |v_∞|) (its velocity is a convex combination of v and v_∞ = u + F/K; K = 0:
 // |v| T + |F| T²/2m). It is free only if, for every listed partner j, the gap exceeds d_i plus
-// the partner's reach (max(d_j, a_j), a_j = 2|v_j| T + 10⁻³ r_j), its wall gaps exceed d_i, and
-// its displacement since the last build stays below skin/2 (pairs not listed are then out of
-// reach, as in the plain step). A busy particle gets the allowance min_j(gap − d_j) over its
-// free partners: when it moves further, or a rebuild or an outlet crossing is due, the window
-// ends at that sub-step and every free particle catches up to the same time before the forces
-// of all particles are evaluated.
+// the partner's reach (max(d_j, a_j), a_j = 2|v_j| T + 10⁻³ r_j) — or, when j is free too, the
+// two flights' relative reach |v_∞i − v_∞j| T + e_i + e_j (each flight is x0 + v_∞ t plus a
+// transient of at most |v − v_∞| min(T, m/K)): in a shear flow neighbours move together —,
+// its wall gaps exceed d_i, and its displacement since the last build stays below skin/2 (pairs
+// not listed are then out of reach, as in the plain step). A busy particle gets the allowance
+// min_j(gap − d_j) over its free partners: when it moves further, or a rebuild or an outlet
+// crossing is due, the window ends at that sub-step and every free particle catches up to the same
+// time before the forces of all particles are evaluated.
 #include <omp.h>
 
 #include <algorithm>
@@ -74,6 +76,8 @@ bool DemSolver::classify_window(Real T) {
   mr_cand_.assign(n, 0);
   mr_d_.assign(n, 0);
   mr_reach_.assign(n, 0);
+  mr_vinf_.assign(3 * n, 0);
+  mr_e_.assign(n, -1);  // < 0: not a free candidate (the pair test uses the reach)
   const bool islands = islands_usable();
   if (islands) mr_iok_.assign(n, 0), mr_loc_.resize(n);
   const Real lo_overlap = island_min_overlap_ratio();
@@ -88,6 +92,13 @@ bool DemSolver::classify_window(Real T) {
   auto pair_gap = [&](std::int64_t k) {
     const auto i = static_cast<std::size_t>(nl_.pi[k]), j = static_cast<std::size_t>(nl_.pj[k]);
     return norm(pair_vector(k)) - (P.r[i] + P.r[j]);
+  };
+  // How far two free flights can move relative to each other within the window (both free
+  // candidates: mr_e_ ≥ 0)
+  auto relative_reach = [&](std::size_t i, std::size_t j) {
+    const Real* a = &mr_vinf_[3 * i];
+    const Real* b = &mr_vinf_[3 * j];
+    return norm(V3{a[0] - b[0], a[1] - b[1], a[2] - b[2]}) * T * (1 + 1e-6) + mr_e_[i] + mr_e_[j];
   };
   long n_free = 0, n_cand = 0, n_skin = 0;
   detail::run_team(team, [&] {
@@ -126,11 +137,13 @@ bool DemSolver::classify_window(Real T) {
           cand = isl = false;
       isl = isl && adhered;
       Real d = 0;
+      V3 vf{};      // the flight's v∞ (frozen: 0, driven: v)
+      Real e = -1;  // its bound on |x − x0 − v∞ t| (< 0: no such split)
       if (cand || isl) {
         if (fl & kFrozen) {
-          d = 0;
+          d = 0, e = 0;
         } else if (fl & kDriven) {
-          d = speed * T;
+          d = speed * T, vf = v, e = 0;
         } else {
           const V3 F{P.fx[i], P.fy[i], two_d ? 0.0 : P.fz[i]};
           const Real K = drag ? drag_[0][i] : 0.0;
@@ -138,6 +151,11 @@ bool DemSolver::classify_window(Real T) {
             V3 vinf{drag_[1][i] + F.x / K, drag_[2][i] + F.y / K,
                     two_d ? v.z : drag_[3][i] + F.z / K};
             d = std::max(speed, norm(vinf)) * T;
+            // x(t) = x0 + v∞ t + (v0 − v∞) τ (1 − e^{−t/τ}), τ = m/K: the last term is at most
+            // |v0 − v∞| min(t, τ)
+            const Real tau = 1 / (K * P.inv_m[i]);
+            vf = vinf;
+            e = norm(V3{v.x - vinf.x, v.y - vinf.y, v.z - vinf.z}) * std::min(T, tau);
           } else {
             d = speed * T + 0.5 * norm(F) * P.inv_m[i] * T * T;
           }
@@ -157,6 +175,10 @@ bool DemSolver::classify_window(Real T) {
       mr_cand_[i] = cand ? 1 : isl ? 4 : 0;
       mr_d_[i] = d;
       mr_reach_[i] = reach;
+      if (cand && e >= 0) {
+        mr_vinf_[3 * i] = vf.x, mr_vinf_[3 * i + 1] = vf.y, mr_vinf_[3 * i + 2] = vf.z;
+        mr_e_[i] = e * (1 + 1e-6) + 1e-9 * r;
+      }
       n_cand += (cand || isl) ? 1 : 0;
     }
     // Too few candidates for a window (an aggregated or clogged channel): decline before the
@@ -212,15 +234,50 @@ bool DemSolver::classify_window(Real T) {
       if (!mr_cand_[i]) continue;
       bool ok = true;
       const Real d = mr_d_[i];
+      // A partner that is a free candidate too: the two flights' relative motion, which in a
+      // flow where neighbours move together is far below d_i + its reach (pass 2b makes sure
+      // that both end free); any other partner: its reach.
+      auto clear = [&](std::int64_t k, std::size_t j) {
+        if (pair_fixed(k)) return true;
+        const Real gap = pair_gap(k);
+        if (gap > d + mr_reach_[j]) return true;
+        return mr_e_[i] >= 0 && mr_e_[j] >= 0 && gap > relative_reach(i, j);
+      };
       for (std::int64_t k = first[i]; ok && k < first[i + 1]; ++k)
-        ok = pair_fixed(k) || pair_gap(k) > d + mr_reach_[static_cast<std::size_t>(nl_.pj[k])];
+        ok = clear(k, static_cast<std::size_t>(nl_.pj[k]));
       for (std::int64_t q = in_first[i]; ok && q < in_first[i + 1]; ++q) {
         const std::int64_t k = in_pair[q];
-        ok = pair_fixed(k) || pair_gap(k) > d + mr_reach_[static_cast<std::size_t>(nl_.pi[k])];
+        ok = clear(k, static_cast<std::size_t>(nl_.pi[k]));
       }
       // 2 marks "free" (read in pass 3 only as == 2, written for i alone: no race on 1 vs 2
-      // decisions of other slots, which read mr_reach_ and mr_d_ only)
+      // decisions of other slots, which read mr_reach_, mr_d_ and the flights only)
       if (ok) mr_cand_[i] = 2, ++n_free;
+    }
+    // 2b. A free particle that was cleared against a partner by their relative flights needs
+    //     that partner free too: a candidate that ended busy moves by its contacts, not its
+    //     flight. Such particles become busy until no decision changes (the busy set only
+    //     grows; usually no round changes anything).
+#pragma omp single
+    {
+      for (bool changed = true; changed;) {
+        changed = false;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (mr_cand_[i] != 2) continue;
+          const Real d = mr_d_[i];
+          auto held = [&](std::int64_t k, std::size_t j) {
+            return mr_e_[j] >= 0 && mr_cand_[j] != 2 && !pair_fixed(k) &&
+                   !(pair_gap(k) > d + mr_reach_[j]);
+          };
+          bool busy = false;
+          for (std::int64_t k = first[i]; !busy && k < first[i + 1]; ++k)
+            busy = held(k, static_cast<std::size_t>(nl_.pj[k]));
+          for (std::int64_t q = in_first[i]; !busy && q < in_first[i + 1]; ++q) {
+            const std::int64_t k = in_pair[q];
+            busy = held(k, static_cast<std::size_t>(nl_.pi[k]));
+          }
+          if (busy) mr_cand_[i] = 1, --n_free, changed = true;
+        }
+      }
     }
   });
   const long n_island = islands && n_cand > 0 ? form_islands() : 0;

@@ -353,8 +353,15 @@ int run_channel_bench(const BenchOptions& o) {
   // frames over the run (inputs/paper/2d_A4.toml, 3d_D1.toml).
   std::vector<Case> cases;
   if (o.states.empty()) {
-    cases = {{"channel2d", channel2d_deck, o.quick ? 200L : 2000L, 9.94274, 0.00428567, 100},
-             {"pipe3d", pipe3d_deck, o.quick ? 3L : 20L, 4.28567, 0.00428567, 100}};
+    cases = {{"channel2d",
+              channel2d_deck,
+              o.quick ? 200L : 2000L,
+              9.94274,
+              0.00428567,
+              100,
+              "early",
+              {}},
+             {"pipe3d", pipe3d_deck, o.quick ? 3L : 20L, 4.28567, 0.00428567, 100, "early", {}}};
   } else {
     // Late states: each checkpoint with its own deck (a paper deck: its end time is the full
     // case, its series and frame cadence the output's), timed over a slice of loop steps.

@@ -283,8 +283,12 @@ class DemSolver {
   std::vector<std::uint8_t> mr_iok_, island_bad_;
   std::vector<std::int32_t> mr_loc_, island_head_, island_count_;
   analysis::UnionFind island_uf_;
-  std::vector<std::uint8_t> mr_cand_;       ///< per slot: free candidate, then free
-  std::vector<Real> mr_d_, mr_reach_;       ///< per slot: free flight bound, reach for partners
+  std::vector<std::uint8_t> mr_cand_;  ///< per slot: free candidate, then free
+  std::vector<Real> mr_d_, mr_reach_;  ///< per slot: free flight bound, reach for partners
+  /// Per slot, a free candidate's flight split as x0 + v∞ t + e(t), |e(t)| ≤ mr_e_ over the
+  /// window (mr_vinf_: v∞, 3 per slot): two free flights stay within |v∞_i − v∞_j| T + e_i + e_j
+  /// of their start's separation (classify_window's pair test between free candidates).
+  std::vector<Real> mr_vinf_, mr_e_;
   std::vector<Real> mr_allow2_;             ///< per busy index: allowance² of its displacement
   std::vector<std::array<Real, 3>> mr_x0_;  ///< per busy index: position at the window start
 

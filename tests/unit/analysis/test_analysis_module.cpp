@@ -87,21 +87,6 @@ struct Case {
         s(scene::build_scene(deck)) {}
 };
 
-/// Sum of the count column of crossings.csv over all planes and classes.
-long total_crossings(const std::string& csv) {
-  std::istringstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  long sum = 0;
-  while (std::getline(in, line)) {
-    std::istringstream f(line);
-    std::string v;
-    for (int c = 0; c < 5 && std::getline(f, v, ','); ++c)
-      if (c == 4) sum += std::lround(std::stod(v));
-  }
-  return sum;
-}
-
 double result(const scene::Module& m, const std::string& key) {
   scene::NamedValues res;
   m.results(res);

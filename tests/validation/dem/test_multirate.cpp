@@ -205,6 +205,49 @@ TEST(Multirate, ShearPairTouchesAndSticksAsTheSingleRateStep) {
                                static_cast<long>(t_fine)));
 }
 
+/// Two particles at the same height 2e-3 d apart along the flow, released at the fluid's
+/// velocity: both carried at the same speed, so they never approach. The absolute bound
+/// (d_i + the partner's reach ≈ 3 U T = 22 nm per fluid step of 2.5 µs) exceeds their 20 nm gap
+/// and would keep both at the contact step; their relative flights (the same v∞, no transient)
+/// keep them free. Multi-rate must take those free flights and stay on the single-rate
+/// trajectories (exact flights: within 1e-9 d over 400 fluid steps), and the pair must never
+/// touch.
+TEST(Multirate, NeighboursCarriedTogetherFlyFree) {
+  omp_set_num_threads(1);
+  const double y = 0.3 * kH, x0 = 0.5 * kH, gap = 2e-3 * kD;
+  const std::string init = fmt::format(R"([particles.init]
+mode = "list"
+positions = [{:.17g}, {:.17g}, {:.17g}, {:.17g}]
+)",
+                                       x0, y, x0 + kD + gap, y);
+  std::vector<std::array<double, 3>> x[2];
+  double share = 0;
+  bool touched = false;
+  for (int mr = 0; mr < 2; ++mr) {
+    ::Run r = make(
+        channel_deck(4 * kH, init),
+        {fmt::format("particles.time_step.multirate={}", mr == 1), kFreeOnly[0], kFreeOnly[1]});
+    for (long k = 0; k < 400; ++k) {
+      r.s.step();
+      touched = touched || r.solver().probe_pair(0, 1).active;
+    }
+    x[mr] = positions(r.solver());
+    if (mr == 1) {
+      const auto& m = r.solver().multirate_stats();
+      share = m.busy + m.free > 0 ? m.free / (m.busy + m.free) : 0;
+    }
+  }
+  double e = 0;
+  for (int i = 0; i < 2; ++i)
+    for (int c = 0; c < 2; ++c) e = std::max(e, std::abs(x[1][i][c] - x[0][i][c]) / kD);
+  print_validation(
+      "multirate_neighbours_carried_together", e, 0.0,
+      fmt::format("free_share={:.3f} gap_over_d={:g} touched={}", share, gap / kD, touched));
+  EXPECT_FALSE(touched);
+  EXPECT_GT(share, 0.9) << "the pair stayed at the contact step: the relative flights unused";
+  EXPECT_LE(e, 1e-9) << "multi-rate vs single-rate, max |Δx|/d";
+}
+
 struct BenchRun {
   std::vector<std::array<double, 3>> x;
   dem::DemStats stats;
