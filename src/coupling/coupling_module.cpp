@@ -308,8 +308,15 @@ class CouplingModule final : public scene::Module {
   double g_cpl_[3] = {0, 0, 0};  ///< m/s², the coupling's body acceleration on the particles
   // Coupling interval (fluid steps per loop step).
   static constexpr long long kMaxInterval = 100000;
-  /// auto: the particles' largest displacement per interval at the flow's largest speed, in Δx
-  static constexpr double kIntervalDisplacement = 0.02;
+  /// auto: the particles' largest displacement per interval at the flow's largest speed, in Δx.
+  /// Over a frozen fluid 0.02 (the 2D decks' 9 fluid steps: 18 was no faster,
+  /// docs/performance.md); over a live fluid 0.05 (tools/interval_study.py: D.1's Δp/Δp0 and
+  /// particle velocity within 0.015 % of an exchange every step up to 0.07 Δx, and pipe3d is
+  /// fastest there: 8 fluid steps for D.1, where the DEM's free flights still fit the skin).
+  static constexpr double kIntervalDisplacement = 0.02, kLiveIntervalDisplacement = 0.05;
+  double interval_displacement() const {
+    return frozen_fluid() ? kIntervalDisplacement : kLiveIntervalDisplacement;
+  }
   long long interval_given_ = 0;  ///< 0: auto
   long interval_ = 1;
   double u_max_ = 0;  ///< m/s, the analytic flow's speed at the section's centre (0: none)
@@ -404,7 +411,7 @@ void CouplingModule::choose_interval() {
   if (interval_given_ > 0) {
     interval_ = static_cast<long>(interval_given_);
   } else {
-    const double m = ulat > 0 ? std::floor(kIntervalDisplacement / ulat) : 1.0;
+    const double m = ulat > 0 ? std::floor(interval_displacement() / ulat) : 1.0;
     interval_ = static_cast<long>(std::clamp(m, 1.0, double(kMaxInterval)));
   }
 }
@@ -1146,7 +1153,7 @@ void CouplingModule::report(Report& r) const {
               ? (u_max_ > 0 ? fmt::format("auto: largest with U_max·interval·Δt ≤ {:g} Δx (U_max = "
                                           "{:.4g} m/s): a particle moves ≤ {:.3g} Δx between "
                                           "refreshes; {}",
-                                          kIntervalDisplacement, u_max_,
+                                          interval_displacement(), u_max_,
                                           u_max_ * double(interval_) * dt_ / dx_, what)
                             : fmt::format("auto: no analytic flow speed, 1; {}", what))
               : what);
