@@ -35,7 +35,7 @@ from paper_report import run_case  # noqa: E402  (kept, continued or run from th
 from performance_report import replace_block  # noqa: E402  (a generated block of a page)
 from tau_study import case_runs, fmt, measure, read_rows  # noqa: E402  (the same cases)
 
-INTERVALS = [1, 2, 3, 6, 12]
+INTERVALS = [1, 2, 3, 4, 6, 8, 12]
 HELD = "coupling.drag_update=fluid_step"
 
 
