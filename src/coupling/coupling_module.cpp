@@ -314,6 +314,12 @@ class CouplingModule final : public scene::Module {
   /// particle velocity within 0.015 % of an exchange every step up to 0.07 Δx, and pipe3d is
   /// fastest there: 8 fluid steps for D.1, where the DEM's free flights still fit the skin).
   static constexpr double kIntervalDisplacement = 0.02, kLiveIntervalDisplacement = 0.05;
+  /// s, the particles' Stokes relaxation time ρ_p d²/(18μ) (the largest particle's: the
+  /// deck's diameter), auto's two-way bound on the interval
+  double tau_p_bound() const {
+    const double d = pm_->config().max_radius > 0 ? 2 * pm_->config().max_radius : 10e-6;
+    return pm_->density() * d * d / (18 * mu_);
+  }
   double interval_displacement() const {
     return frozen_fluid() ? kIntervalDisplacement : kLiveIntervalDisplacement;
   }
@@ -411,7 +417,13 @@ void CouplingModule::choose_interval() {
   if (interval_given_ > 0) {
     interval_ = static_cast<long>(interval_given_);
   } else {
-    const double m = ulat > 0 ? std::floor(interval_displacement() / ulat) : 1.0;
+    double m = ulat > 0 ? std::floor(interval_displacement() / ulat) : 1.0;
+    // Two-way: the fluid feels the particles' reaction one interval late, and a particle
+    // relaxes to the fluid it saw within τp. An interval of 5.5 τp let D.1 run away in its
+    // aggregated state (t = 0.54 s at 8 fluid steps: a local coupling number of 1 per fluid
+    // step), and no late state was run at intervals near τp, so auto keeps interval·Δt ≤ τp/2
+    // (the paper's two-way decks: 1).
+    if (c_.two_way) m = std::min(m, std::floor(0.5 * tau_p_bound() / dt_ + 1e-9));
     interval_ = static_cast<long>(std::clamp(m, 1.0, double(kMaxInterval)));
   }
 }
@@ -1151,9 +1163,13 @@ void CouplingModule::report(Report& r) const {
           interval_given_ > 0 ? fmt::format("coupling.interval ({})", what)
           : frozen_fluid() || c_.drag_per_fluid_step
               ? (u_max_ > 0 ? fmt::format("auto: largest with U_max·interval·Δt ≤ {:g} Δx (U_max = "
-                                          "{:.4g} m/s): a particle moves ≤ {:.3g} Δx between "
+                                          "{:.4g} m/s){}: a particle moves ≤ {:.3g} Δx between "
                                           "refreshes; {}",
                                           interval_displacement(), u_max_,
+                                          c_.two_way ? fmt::format(" and interval·Δt ≤ τp/2 = "
+                                                                   "{:.3g} s (two-way)",
+                                                                   0.5 * tau_p_bound())
+                                                     : std::string{},
                                           u_max_ * double(interval_) * dt_ / dx_, what)
                             : fmt::format("auto: no analytic flow speed, 1; {}", what))
               : what);

@@ -56,8 +56,9 @@ void declare_keys(scene::Schema& s) {
   s.string("coupling.interval",
            "fluid steps per loop step: the node fields, the drag and (two-way) the exchange are "
            "refreshed once per interval, as CFDEM couples every N DEM steps. auto (the largest "
-           "with U_max·interval·Δt ≤ 0.02 Δx over a frozen fluid, 0.05 Δx over a live one, "
-           "printed by check) or a positive integer. Over a live fluid (lbm, two_way) it needs "
+           "with U_max·interval·Δt ≤ 0.02 Δx over a frozen fluid, 0.05 Δx over a live one and, "
+           "two-way, interval·Δt ≤ τp/2, printed by check) or a positive integer. Over a live "
+           "fluid (lbm, two_way) it needs "
            "drag_update = fluid_step (else 1); the fluid "
            "then receives the particles' impulse of the interval spread over its steps, and the "
            "semi-implicit term's momentum is returned to the particles: exact over a run")

@@ -322,7 +322,9 @@ TEST(Restart, UnusableCheckpointsAreRefused) {
   // from this deck's, so it is refused with the --set that continues it, and that --set works.
   {
     Case held = kPipe;
-    held.sets.push_back("coupling.drag_update=\"fluid_step\"");
+    // d = 20 µm: τp/2 = 29 µs, several fluid steps (auto's two-way bound; at 10 µm it is 1)
+    held.sets.insert(held.sets.end(),
+                     {"coupling.drag_update=\"fluid_step\"", "particles.diameter=2e-5"});
     ASSERT_EQ(run(held, 4, 1, dir / "g").rc, kExitOk);
     io::State two = io::read_checkpoint(dir / "g/checkpoint.h5");
     std::vector<std::string> hs = held.sets;
