@@ -221,6 +221,37 @@ class CouplingModule final : public scene::Module {
   /// the interval's momentum balance (defect_, particle_force_). Called by post_step, after the
   /// fluid's steps of the interval (checkpoints and output see the balance closed).
   void settle_interval();
+  /// The momentum balance of a loop step: the fluid's force summed over the wet nodes
+  /// (node(b, row, f[3]) gives a node's, N) per row in parallel and added in row order (the
+  /// same bits for any thread count), against the particles' force pf + back; sets
+  /// particle_force_ and defect_ (N: round-off, but for the share of frozen or driven
+  /// particles, held by a constraint that takes momentum anyway).
+  template <class NodeForce>
+  void close_balance(const fluid::GridView& g, const double pf[3], const double back[3],
+                     NodeForce&& node) {
+    const Index nx = g.n[0], rows = Index(g.n[1]) * g.n[2];
+    std::vector<std::array<double, 3>> part(std::size_t(rows), {0, 0, 0});
+#pragma omp parallel for schedule(static)
+    for (Index r = 0; r < rows; ++r) {
+      std::array<double, 3> sum{0, 0, 0};
+      for (Index b = r * nx; b < (r + 1) * nx; ++b) {
+        if (!g.fluid[b]) continue;
+        double f[3];
+        node(b, r, f);
+        for (int a = 0; a < 3; ++a) sum[a] += f[a];
+      }
+      part[std::size_t(r)] = sum;
+    }
+    double ff[3] = {0, 0, 0};
+    for (const auto& v : part)
+      for (int a = 0; a < 3; ++a) ff[a] += v[a];
+    double num = 0;
+    for (int a = 0; a < 3; ++a) {
+      particle_force_[a] = pf[a] + back[a];
+      num += (ff[a] + pf[a] + back[a]) * (ff[a] + pf[a] + back[a]);
+    }
+    defect_ = std::sqrt(num);
+  }
   /// Lattice conversions of the exchange over one loop step (interval_ fluid steps).
   struct ExchangeUnits {
     double cK, cF, cFsi, inv_T;
@@ -333,7 +364,9 @@ class CouplingModule final : public scene::Module {
   /// Between exchange() and post_step(): an interval whose implicit momentum is not returned.
   bool pending_ = false;
   double pf_pending_[3] = {0, 0, 0};  ///< N, the particles' mean force of that interval
-  bool interval_sums() const { return c_.two_way && !c_.explicit_exchange && interval_ > 1; }
+  bool interval_sums() const {
+    return c_.two_way && !c_.explicit_exchange && interval_ > 1;
+  }
   void choose_interval();
   // wall time spent in the coupling (s): node fields, particle hooks, exchange
   double wall_fields_ = 0, wall_hooks_ = 0, wall_exchange_ = 0;
@@ -818,33 +851,13 @@ void CouplingModule::exchange() {
       port_->fields(rho_new_, u_new_);
       return_defect(g, gv, st, cK, cFsi, nullptr, back);
     }
-    // per-row partial sums in parallel, added in row order: the same bits for any thread count
-    const Index nx = g.n[0], rows = nbox / nx;
-    std::vector<std::array<double, 3>> part(std::size_t(rows), {0, 0, 0});
-#pragma omp parallel for schedule(static)
-    for (Index r = 0; r < rows; ++r) {
-      std::array<double, 3> sum{0, 0, 0};
-      for (Index b = r * nx; b < (r + 1) * nx; ++b) {
-        if (!g.fluid[b]) continue;
-        const double e = ex.eps[b], kb = ex.kb[b];
-        const double* un = kb != 0 ? &u_new_[3 * b] : kZero;
-        sum[0] += (ex.fx[b] - e * hold_lu[0] - kb * un[0]) * cFsi;
-        sum[1] += (ex.fy[b] - e * hold_lu[1] - kb * un[1]) * cFsi;
-        sum[2] += (ex.fz[b] - e * hold_lu[2] - kb * un[2]) * cFsi;
-      }
-      part[std::size_t(r)] = sum;
-    }
-    double ff[3] = {0, 0, 0};
-    for (const auto& v : part)
-      for (int a = 0; a < 3; ++a) ff[a] += v[a];
-    double num = 0;
-    for (int a = 0; a < 3; ++a) {
-      particle_force_[a] = pf[a] + back[a];
-      num += (ff[a] + pf[a] + back[a]) * (ff[a] + pf[a] + back[a]);
-    }
-    // N: |F_on_fluid + F_on_particles|: round-off, but for the share of frozen or driven
-    // particles (held by a constraint that takes momentum anyway)
-    defect_ = std::sqrt(num);
+    close_balance(g, pf, back, [&](Index b, Index, double* f) {
+      const double e = ex.eps[b], kb = ex.kb[b];
+      const double* un = kb != 0 ? &u_new_[3 * b] : kZero;
+      f[0] = (ex.fx[b] - e * hold_lu[0] - kb * un[0]) * cFsi;
+      f[1] = (ex.fy[b] - e * hold_lu[1] - kb * un[1]) * cFsi;
+      f[2] = (ex.fz[b] - e * hold_lu[2] - kb * un[2]) * cFsi;
+    });
   }
 }
 
@@ -923,34 +936,17 @@ void CouplingModule::settle_interval() {
   const double M = double(interval_);
   const double hl = cF * dx_ * dx_ * dx_;
   const double hold_lu[3] = {hold_[0] * hl, hold_[1] * hl, hold_[2] * hl};
-  const Index nbox = Index(g.n[0]) * g.n[1] * g.n[2];
-  const Index nx = g.n[0], rows = nbox / nx;
-  std::vector<std::array<double, 3>> part(std::size_t(rows), {0, 0, 0});
-#pragma omp parallel for schedule(static)
-  for (Index r = 0; r < rows; ++r) {
-    std::array<double, 3> sum{0, 0, 0};
-    for (Index b = r * nx; b < (r + 1) * nx; ++b) {
-      if (!g.fluid[b]) continue;
-      // the open ends: the boundary condition replaces their populations, and return_defect
-      // leaves them out; the balance counts what the exchange gave there at the anchor u^n
-      const bool open = g.open_x && (b == r * nx || b == (r + 1) * nx - 1);
-      const double e = ex.eps[b], kb = ex.kb[b];
-      const double f[3] = {ex.fx[b], ex.fy[b], ex.fz[b]};
-      for (int a = 0; a < 3; ++a)
-        sum[a] += (M * (f[a] - e * hold_lu[a]) - kb * (open ? M * u_[3 * b + a] : ex.usum[a][b])) *
-                  (cFsi / M);
-    }
-    part[std::size_t(r)] = sum;
-  }
-  double ff[3] = {0, 0, 0};
-  for (const auto& v : part)
-    for (int a = 0; a < 3; ++a) ff[a] += v[a];
-  double num = 0;
-  for (int a = 0; a < 3; ++a) {
-    particle_force_[a] = pf_pending_[a] + back[a];
-    num += (ff[a] + particle_force_[a]) * (ff[a] + particle_force_[a]);
-  }
-  defect_ = std::sqrt(num);
+  const Index nx = g.n[0];
+  close_balance(g, pf_pending_, back, [&](Index b, Index r, double* out) {
+    // the open ends: the boundary condition replaces their populations, and return_defect
+    // leaves them out; the balance counts what the exchange gave there at the anchor u^n
+    const bool open = g.open_x && (b == r * nx || b == (r + 1) * nx - 1);
+    const double e = ex.eps[b], kb = ex.kb[b];
+    const double f[3] = {ex.fx[b], ex.fy[b], ex.fz[b]};
+    for (int a = 0; a < 3; ++a)
+      out[a] = (M * (f[a] - e * hold_lu[a]) - kb * (open ? M * u_[3 * b + a] : ex.usum[a][b])) *
+               (cFsi / M);
+  });
 }
 
 // ------------------------------------------------------------------ checkpoint
