@@ -100,14 +100,14 @@ bool DemSolver::classify_window(Real T) {
     const Real* b = &mr_vinf_[3 * j];
     return norm(V3{a[0] - b[0], a[1] - b[1], a[2] - b[2]}) * T * (1 + 1e-6) + mr_e_[i] + mr_e_[j];
   };
-  long n_free = 0, n_cand = 0, n_skin = 0;
+  long n_free = 0, n_cand = 0, n_skin = 0, n_skin_island = 0;
   detail::run_team(team, [&] {
   // 1. Candidates: no contact, a bounded flight that stays inside the skin, the walls and the
   //    open ends. With implicit aggregates, a particle whose contacts are all adhered (active,
   //    no onset pending, partners neither driven nor leaving) and that has no wall contact is an
   //    island candidate (4) under the same flight tests, with twice the flight bound plus the
   //    reach floor (its contact forces change within the window).
-#pragma omp for schedule(static) reduction(+ : n_cand, n_skin)
+#pragma omp for schedule(static) reduction(+ : n_cand, n_skin, n_skin_island)
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint8_t fl = P.flags[i];
       const V3 v{P.vx[i], P.vy[i], P.vz[i]};
@@ -164,7 +164,10 @@ bool DemSolver::classify_window(Real T) {
         const V3 x{P.x[i], P.y[i], P.z[i]};
         const V3 db{x.x - P.xb[i], x.y - P.yb[i], x.z - P.zb[i]};
         bool in = std::isfinite(d) && norm(db) + d < lim;
-        if (!in && std::isfinite(d) && d < lim) ++n_skin;  // a rebuild would make it a candidate
+        if (!in && std::isfinite(d) && d < lim) {  // a rebuild would make it a candidate
+          ++n_skin;
+          if (isl) ++n_skin_island;
+        }
         if (in && remove_x) in = x.x - d >= xlo && x.x + d <= xhi;
         for (int w = 0; in && w < nw; ++w)
           in = -wall_geometry(cfg_.walls[static_cast<std::size_t>(w)], x, r).delta > d;
@@ -284,7 +287,10 @@ bool DemSolver::classify_window(Real T) {
   if (!islands) island_first_.assign(1, 0), island_.clear();
   // Many candidates held back by their displacement since the last build: rebuild first
   // (multirate_window takes one plain step that rebuilds, then classifies again).
-  skin_limited_ = islands && static_cast<double>(n_skin) > kSkinShare * static_cast<double>(n);
+  // An island candidate held back so makes its whole aggregate busy (its partners are then
+  // neither candidates nor anchors): one such member is enough.
+  skin_limited_ = islands && (n_skin_island > 0 ||
+                              static_cast<double>(n_skin) > kSkinShare * static_cast<double>(n));
   if (skin_limited_) return false;
   // A frozen particle in contact whose moving partners are all free or in islands takes no
   // sub-step (it never moves, and no busy particle needs its pairs): it joins the free list (its
