@@ -115,7 +115,8 @@ void declare_keys(scene::Schema& s) {
 
   s.table("particles.time_step", "DEM time step (physics.md §4.7).", false);
   s.boolean("particles.time_step.multirate",
-            "multi-rate sub-steps (docs/dem.md): within a fluid step a particle with no "
+            "multi-rate sub-steps (docs/dem.md): within a loop step (a fluid step, or the coupling "
+            "interval's fluid steps) a particle with no "
             "partner or wall within reach takes one exact drag flight instead of the contact "
             "sub-steps (same contacts, never a missed one; needs a drag that does not depend on "
             "the slip velocity, e.g. Stokes, else plain sub-steps)")

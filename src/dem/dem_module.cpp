@@ -721,8 +721,12 @@ void ParticleModule::report(Report& r) const {
   r.add("DEM automatic step", dt_auto_, "s",
         fmt::format("safety {:g} × min; set by {}", safety_, auto_source_));
   r.add("DEM step", cfg_.dt, "s", dt_source_);
+  const ContactChoice& ch = cfg_.choice;
+  const bool islands = islands_ && ch.jkr && !ch.tangential && !ch.rolling && !ch.twisting;
   r.add("multi-rate sub-steps", multirate_ ? 1.0 : 0.0, "-",
-        multirate_ ? "on: free particles fly each fluid step in one exact step (docs/dem.md)"
+        multirate_ ? fmt::format("on: free particles fly each loop step in one exact step{} "
+                                 "(docs/dem.md)",
+                                 islands ? ", adhered aggregates take one implicit step" : "")
                    : "off");
   r.add("Verlet skin", cfg_.skin, "m");
   r.add("walls", static_cast<double>(cfg_.walls.size()), "-",

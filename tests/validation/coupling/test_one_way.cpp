@@ -310,6 +310,73 @@ TEST(CouplingOneWay, LbmFieldMatchesAnalyticField) {
   }
 }
 
+TEST(CouplingOneWay, CouplingIntervalOverTheLiveField) {
+  // coupling.interval = K over a one-way live fluid (fluid_field = "lbm", the drag held per loop
+  // step): a loop step is K fluid steps. The fluid, which the particles do not act on, must take
+  // exactly the steps it takes at K = 1 (the same bits after the same time). The tracers' drag is
+  // refreshed once per loop step, so they see the field up to K − 1 fluid steps late: their
+  // velocity at the end may differ from K = 1 by at most what the field at a tracer changes over
+  // K − 1 fluid steps, bounded by (K − 1) × the largest change of a K = 1 tracer's velocity over
+  // one fluid step in the second half of the run (the developed start relaxes to the lattice's
+  // own steady flow over H²/ν = 25 000 fluid steps: the field drifts steadily), times 2 (the
+  // held field lags (K − 1)/2 steps on average). Positions: t × that bound. A drag never
+  // refreshed over the run, or a loop step that moved the particles one fluid step only, is
+  // 10²–10⁴ times this bound.
+  Threads one(1);
+  constexpr int K = 4;
+  constexpr long kFluidSteps = 400;
+  const std::vector<std::string> held = {"coupling.drag_update=\"fluid_step\""};
+  auto ref = Coupled::from_text(channel_deck("lbm", "trt"), held);
+  std::vector<std::string> set = held;
+  set.push_back(fmt::format("coupling.interval={}", K));
+  auto c = Coupled::from_text(channel_deck("lbm", "trt"), set);
+  ref.initialize();
+  c.initialize();
+  ASSERT_NEAR(c.scene.dt, K * ref.scene.dt, 1e-15 * c.scene.dt);
+  double step_change = 0;  // largest |Δv| of a K = 1 tracer over one fluid step, second half
+  std::vector<double> last(ref.store().size());
+  for (long n = 0; n < kFluidSteps; ++n) {
+    ref.run(1);
+    const auto& q = ref.store();
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      if (n >= kFluidSteps / 2) step_change = std::max(step_change, std::abs(q.vx[i] - last[i]));
+      last[i] = q.vx[i];
+    }
+  }
+  c.run(kFluidSteps / K);
+  const double t = ref.particles().solver().time();
+  EXPECT_NEAR(c.particles().solver().time(), t, 1e-12 * t);
+  // The fluid: the same bits.
+  auto rr = ref.results(), rc = c.results();
+  auto sr = ref.series(), sc = c.series();
+  for (const char* k : {"l2_error", "linf_error", "flux_error"}) EXPECT_EQ(rc.at(k), rr.at(k)) << k;
+  for (const char* k : {"mean_velocity", "max_velocity", "mass"})
+    EXPECT_EQ(sc.at(k), sr.at(k)) << k;
+  // The tracers.
+  const double bound_v = 2.0 * (K - 1) * step_change, bound_x = t * bound_v;
+  ASSERT_GT(step_change, 0.0);
+  std::map<std::int64_t, std::size_t> ref_slot;
+  for (std::size_t i = 0; i < ref.store().size(); ++i) ref_slot[ref.store().id[i]] = i;
+  const auto& p = c.store();
+  const auto& q = ref.store();
+  ASSERT_EQ(p.size(), q.size());
+  double worst_v = 0, worst_x = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::size_t k = ref_slot.at(p.id[i]);
+    worst_v = std::max(worst_v, std::abs(p.vx[i] - q.vx[k]));
+    worst_x = std::max(worst_x, std::abs(p.x[i] - q.x[k]));
+    EXPECT_LE(std::abs(p.vx[i] - q.vx[k]), bound_v) << "particle " << p.id[i];
+    EXPECT_LE(std::abs(p.x[i] - q.x[k]), bound_x) << "particle " << p.id[i];
+    EXPECT_EQ(p.y[i], q.y[k]) << "particle " << p.id[i] << ": no cross-stream force";
+  }
+  const double umax = poiseuille(0.5 * kH);
+  print_validation(
+      "coupling_interval_one_way_lbm", worst_v / umax, c.wall_s + ref.wall_s,
+      fmt::format("interval={} fluid_steps={} dv_over_bound={:.3g} "
+                  "dx_over_bound={:.3g} step_change_rel={:.3g}",
+                  K, kFluidSteps, worst_v / bound_v, worst_x / bound_x, step_change / umax));
+}
+
 // ------------------------------------------------------------------ ε at walls (two-way)
 
 struct WallCase {
