@@ -721,8 +721,7 @@ void ParticleModule::report(Report& r) const {
   r.add("DEM automatic step", dt_auto_, "s",
         fmt::format("safety {:g} × min; set by {}", safety_, auto_source_));
   r.add("DEM step", cfg_.dt, "s", dt_source_);
-  const ContactChoice& ch = cfg_.choice;
-  const bool islands = islands_ && ch.jkr && !ch.tangential && !ch.rolling && !ch.twisting;
+  const bool islands = islands_ && DemSolver::islands_allowed(cfg_.choice);
   r.add("multi-rate sub-steps", multirate_ ? 1.0 : 0.0, "-",
         multirate_ ? fmt::format("on: free particles fly each loop step in one exact step{} "
                                  "(docs/dem.md)",

@@ -112,8 +112,7 @@ Real island_min_overlap_ratio() {
 }
 
 bool DemSolver::islands_usable() const {
-  const ContactChoice& c = cfg_.choice;
-  return islands_ && c.jkr && !c.tangential && !c.rolling && !c.twisting;
+  return islands_ && islands_allowed(cfg_.choice);
 }
 
 long DemSolver::form_islands() {

@@ -151,6 +151,10 @@ class DemSolver {
   /// where the contact law has normal forces only (JKR, no sliding, rolling or twisting).
   void set_islands(bool on) { islands_ = on; }
   bool islands() const { return islands_; }
+  /// Whether a contact law allows implicit aggregates (normal-only JKR).
+  static bool islands_allowed(const ContactChoice& c) {
+    return c.jkr && !c.tangential && !c.rolling && !c.twisting;
+  }
   bool multirate() const { return multirate_; }
   const MultirateStats& multirate_stats() const { return mr_; }
   Real dt() const { return cfg_.dt; }

@@ -205,6 +205,13 @@ double kernel_interpolated(double y) {
 }
 
 /// Fluid steps for a run of `tau_p_count` particle relaxation times.
+/// Slot of each particle id.
+std::map<std::int64_t, std::size_t> slots_by_id(const dem::ParticleStore& p) {
+  std::map<std::int64_t, std::size_t> m;
+  for (std::size_t i = 0; i < p.size(); ++i) m[p.id[i]] = i;
+  return m;
+}
+
 long steps_for(const Coupled& c, double tau_p_count) {
   return long(std::ceil(tau_p_count * kTauP / c.scene.dt));
 }
@@ -269,8 +276,7 @@ TEST(CouplingOneWay, LbmFieldMatchesAnalyticField) {
   const double t = ref.particles().solver().time();
   const double t_eff = t - kTauP * -std::expm1(-t / kTauP);
   const double umax = poiseuille(0.5 * kH);
-  std::map<std::int64_t, std::size_t> ref_slot;
-  for (std::size_t i = 0; i < ref.store().size(); ++i) ref_slot[ref.store().id[i]] = i;
+  const std::map<std::int64_t, std::size_t> ref_slot = slots_by_id(ref.store());
   struct Variant {
     const char* field;
     const char* collision;
@@ -319,9 +325,10 @@ TEST(CouplingOneWay, CouplingIntervalOverTheLiveField) {
   // K − 1 fluid steps, bounded by (K − 1) × the largest change of a K = 1 tracer's velocity over
   // one fluid step in the second half of the run (the developed start relaxes to the lattice's
   // own steady flow over H²/ν = 25 000 fluid steps: the field drifts steadily), times 2 (the
-  // held field lags (K − 1)/2 steps on average). Positions: t × that bound. A drag never
-  // refreshed over the run, or a loop step that moved the particles one fluid step only, is
-  // 10²–10⁴ times this bound.
+  // held field lags (K − 1)/2 steps on average). Positions: t × that bound. (A drag never
+  // refreshed over the run would lag the field by up to 400 fluid steps instead of 3, and a loop
+  // step that moved the particles one fluid step only would lose 3/4 of their travel: both far
+  // outside these bounds; estimated, not run.)
   Threads one(1);
   constexpr int K = 4;
   constexpr long kFluidSteps = 400;
@@ -355,8 +362,7 @@ TEST(CouplingOneWay, CouplingIntervalOverTheLiveField) {
   // The tracers.
   const double bound_v = 2.0 * (K - 1) * step_change, bound_x = t * bound_v;
   ASSERT_GT(step_change, 0.0);
-  std::map<std::int64_t, std::size_t> ref_slot;
-  for (std::size_t i = 0; i < ref.store().size(); ++i) ref_slot[ref.store().id[i]] = i;
+  const std::map<std::int64_t, std::size_t> ref_slot = slots_by_id(ref.store());
   const auto& p = c.store();
   const auto& q = ref.store();
   ASSERT_EQ(p.size(), q.size());
