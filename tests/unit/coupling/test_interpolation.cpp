@@ -520,6 +520,66 @@ TEST(CouplingFilter, Symmetry) {
   }
 }
 
+TEST(CouplingFilter, RowRunsMatchNodeByNode) {
+  // The sweeps take rows whose links are all open (or all closed) as one flat run: the same
+  // expression per value, so the result must be bitwise the node-by-node formula of diffuse()'s
+  // comment, written out here from the coordinates. Grids with every kind of row: a pipe (open,
+  // closed and wall rows), the same with scattered solid nodes (mixed rows along x), a closed-x
+  // pipe (end nodes without a wrap), a box periodic across y, and a 2D channel.
+  Rng rng{23};
+  auto reference = [](const Grid& g, int passes, std::vector<double> f, int comps) {
+    const int naxes = g.dim == 2 ? 2 : 3;
+    std::vector<double> out(f.size());
+    const auto fluid = [&](std::int64_t node) { return g.fluid == nullptr || g.fluid[node]; };
+    for (int p = 0; p < passes; ++p)
+      for (int s = 0; s < naxes; ++s) {
+        const int axis = p % 2 == 0 ? s : naxes - 1 - s;
+        if (g.n[axis] < 2) continue;
+        const std::int64_t stride = axis == 0 ? 1 : axis == 1 ? g.n[0] : g.n[0] * g.n[1];
+        for (std::int64_t node = 0; node < n_nodes(g); ++node) {
+          const std::int64_t pos = coords(g, node)[axis], na = g.n[axis];
+          // neighbour inside the box (wrapped), or the node itself beyond a closed end
+          const std::int64_t up = pos + 1 < na       ? node + stride
+                                  : g.periodic[axis] ? node - (na - 1) * stride
+                                                     : node;
+          const std::int64_t dn = pos > 0            ? node - stride
+                                  : g.periodic[axis] ? node + (na - 1) * stride
+                                                     : node;
+          const bool ou = fluid(node) && up != node && fluid(up);
+          const bool od = fluid(node) && dn != node && fluid(dn);
+          const double a = 0.25 * (ou ? 1.0 : 0.0), b = 0.25 * (od ? 1.0 : 0.0);
+          for (int q = 0; q < comps; ++q) {
+            const double c = f[comps * node + q];
+            out[comps * node + q] = c + a * (f[comps * up + q] - c) + b * (f[comps * dn + q] - c);
+          }
+        }
+        f.swap(out);
+      }
+    return f;
+  };
+  std::vector<std::uint8_t> pipe = pipe_mask(pipe_grid(nullptr), 8.0, 0.0, nullptr);
+  std::vector<std::uint8_t> porous = pipe_mask(pipe_grid(nullptr), 8.0, 0.05, &rng);
+  Grid closed_x = pipe_grid(pipe.data());
+  closed_x.periodic = {false, false, false};
+  Grid box;
+  box.n = {9, 10, 11};
+  box.periodic = {false, true, false};
+  Grid channel;
+  channel.dim = 2;
+  channel.n = {12, 16, 1};
+  channel.periodic = {true, false, false};
+  const Grid grids[] = {pipe_grid(pipe.data()), pipe_grid(porous.data()), closed_x, box, channel};
+  for (const Grid& g : grids)
+    for (int comps : {1, 3, 5, 7}) {
+      std::vector<double> f(comps * n_nodes(g)), scratch;
+      for (auto& v : f) v = rng.uniform(-1, 1);
+      const std::vector<double> want = reference(g, 4, f, comps);
+      diffuse(g, 4, f.data(), comps, scratch);
+      ASSERT_EQ(std::memcmp(f.data(), want.data(), f.size() * sizeof(double)), 0)
+          << "grid " << g.n[0] << "x" << g.n[1] << "x" << g.n[2] << " comps " << comps;
+    }
+}
+
 TEST(CouplingFilter, ThreadCountIndependent) {
   Rng rng{17};
   Grid g;
