@@ -15,14 +15,14 @@ namespace detail {
 /// Open links of a grid along each axis: up[a][node] = 1 when the link node → node + e_a is
 /// open (both nodes fluid, inside the box or across a periodic end), else 0; dn likewise for
 /// node − e_a. Built once per grid (the solid pattern does not change).
-/// row_kind[a][row] classifies each row of nodes along x (row = j + n1·k) for the sweep along a:
-/// kRowOpen when every link of the row along a is open (along x: every link but the two end
-/// nodes'), kRowClosed when none is, else kRowMixed. An open row is swept as one flat run with
-/// the constant weight ¼, a closed one copied: the same expression and bits as node by node.
+/// uniform[a][row] = 1 when every node of the row along x (row = j + n1·k) has the same pair of
+/// masks along a, row_up/row_dn[a][row] (along x: every node but the two end ones, whose
+/// neighbours wrap or are closed). Such a row is swept as one flat run with constant weights:
+/// the same expression per value as node by node, so the same bits.
 struct FilterLinks {
-  static constexpr std::uint8_t kRowMixed = 0, kRowOpen = 1, kRowClosed = 2;
   std::array<std::vector<double>, 3> up, dn;
-  std::array<std::vector<std::uint8_t>, 3> row_kind;
+  std::array<std::vector<std::uint8_t>, 3> uniform;
+  std::array<std::vector<double>, 3> row_up, row_dn;
 };
 
 inline FilterLinks filter_links(const Grid& g) {
@@ -50,95 +50,95 @@ inline FilterLinks filter_links(const Grid& g) {
   }
   const std::int64_t rows = n1 * n2;
   for (int axis = 0; axis < 3; ++axis) {
-    l.row_kind[axis].assign(std::size_t(rows), FilterLinks::kRowMixed);
+    l.uniform[axis].assign(std::size_t(rows), 0);
+    l.row_up[axis].assign(std::size_t(rows), 0.0);
+    l.row_dn[axis].assign(std::size_t(rows), 0.0);
     if (g.n[axis] < 2) continue;
-    // along x the two end nodes are swept one by one (their neighbours wrap or are closed)
     const std::int64_t lo = axis == 0 ? 1 : 0, hi = axis == 0 ? n0 - 1 : n0;
     for (std::int64_t row = 0; row < rows; ++row) {
-      bool open = true, closed = true;
-      for (std::int64_t i = row * n0 + lo; i < row * n0 + hi; ++i) {
-        const double u = l.up[axis][std::size_t(i)], d = l.dn[axis][std::size_t(i)];
-        open = open && u == 1.0 && d == 1.0;
-        closed = closed && u == 0.0 && d == 0.0;
-      }
-      if (axis == 0)  // a closed row along x: its end nodes' links closed too
-        for (const std::int64_t i : {row * n0, row * n0 + n0 - 1})
-          closed = closed && l.up[0][std::size_t(i)] == 0.0 && l.dn[0][std::size_t(i)] == 0.0;
-      l.row_kind[axis][std::size_t(row)] = open     ? FilterLinks::kRowOpen
-                                           : closed ? FilterLinks::kRowClosed
-                                                    : FilterLinks::kRowMixed;
+      if (hi <= lo) continue;
+      const std::size_t first = std::size_t(row * n0 + lo);
+      const double u0 = l.up[axis][first], d0 = l.dn[axis][first];
+      bool same = true;
+      for (std::int64_t i = row * n0 + lo; i < row * n0 + hi; ++i)
+        same = same && l.up[axis][std::size_t(i)] == u0 && l.dn[axis][std::size_t(i)] == d0;
+      l.uniform[axis][std::size_t(row)] = same;
+      l.row_up[axis][std::size_t(row)] = u0;
+      l.row_dn[axis][std::size_t(row)] = d0;
     }
   }
   return l;
 }
 
-/// One 1-2-1 sweep along `axis`, in → out (distinct buffers), C components per node:
+/// One 1-2-1 sweep along `axis` of the nodes of one row, in → out (distinct buffers), C
+/// components per node:
 /// out = c + ¼ m_up (in_up − c) + ¼ m_dn (in_dn − c) with the 0/1 link masks, branch-free.
-/// Every output node is computed on its own from `in`: thread-count independent.
+/// Every output value is computed on its own from `in`: thread-count independent.
 template <int C>
-inline void sweep_121(const Grid& g, const FilterLinks& l, int axis, const double* in, double* out,
-                      int comps_rt) {
+inline void sweep_row(const Grid& g, const FilterLinks& l, int axis, std::int64_t row,
+                      const double* in, double* out, int comps_rt) {
   const int comps = C > 0 ? C : comps_rt;
-  const std::int64_t n0 = g.n[0], n1 = g.n[1], n2 = g.n[2];
+  const std::int64_t n0 = g.n[0], n1 = g.n[1];
   const std::int64_t stride = axis == 0 ? 1 : (axis == 1 ? n0 : n0 * n1);
   const std::int64_t na = g.n[axis];
   const bool wrap = g.periodic[axis];
   const double* mu = l.up[axis].data();
   const double* md = l.dn[axis].data();
-  const std::int64_t rows = n1 * n2;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t row = 0; row < rows; ++row) {
-    const std::int64_t jk[2] = {row % n1, row / n1};
-    const std::int64_t base = n0 * row;
-    // neighbour offsets (in nodes) for this row; for axis 0 only the two end nodes differ
-    std::int64_t off_up = stride, off_dn = -stride;
-    if (axis > 0) {
-      const std::int64_t pos = jk[axis - 1];
-      if (pos + 1 >= na) off_up = wrap ? -(na - 1) * stride : 0;  // mask is 0 where closed
-      if (pos == 0) off_dn = wrap ? (na - 1) * stride : 0;
-    }
-    const auto one = [&](std::int64_t i, std::int64_t ou, std::int64_t od) {
-      const std::int64_t node = base + i;
-      const double a = 0.25 * mu[node], b = 0.25 * md[node];
-      const double* c = in + comps * node;
-      const double* cu = in + comps * (node + ou);
-      const double* cd = in + comps * (node + od);
-      double* o = out + comps * node;
-      for (int q = 0; q < comps; ++q) o[q] = c[q] + a * (cu[q] - c[q]) + b * (cd[q] - c[q]);
-    };
-    const std::uint8_t kind = l.row_kind[axis][std::size_t(row)];
-    const double* c = in + comps * base;
-    double* o = out + comps * base;
-    if (kind == FilterLinks::kRowClosed) {  // a = b = 0: out = in
-      for (std::int64_t e = 0; e < comps * n0; ++e) o[e] = c[e];
-      continue;
-    }
-    if (axis == 0) {
-      // the end nodes: the neighbour across the end wraps, or is closed (mask 0)
-      one(0, n0 > 1 ? 1 : 0, wrap ? n0 - 1 : 0);
-      if (n0 > 1) one(n0 - 1, wrap ? -(n0 - 1) : 0, -1);
-      if (kind == FilterLinks::kRowOpen) {
-        // every interior link open: one flat run, neighbours ±comps values away
-        const std::int64_t m = comps * (n0 - 2);
-        const double* __restrict cc = c + comps;
-        double* __restrict oo = o + comps;
-        for (std::int64_t e = 0; e < m; ++e)
-          oo[e] = cc[e] + 0.25 * (cc[e + comps] - cc[e]) + 0.25 * (cc[e - comps] - cc[e]);
-      } else {
-        for (std::int64_t i = 1; i + 1 < n0; ++i) one(i, 1, -1);
-      }
-    } else if (kind == FilterLinks::kRowOpen) {
-      // every link of the row open: the row's neighbours are whole rows, one flat run
-      const std::int64_t m = comps * n0;
-      const double* __restrict cu = c + comps * off_up;
-      const double* __restrict cd = c + comps * off_dn;
-      double* __restrict oo = o;
-      for (std::int64_t e = 0; e < m; ++e)
-        oo[e] = c[e] + 0.25 * (cu[e] - c[e]) + 0.25 * (cd[e] - c[e]);
-    } else {
-      for (std::int64_t i = 0; i < n0; ++i) one(i, off_up, off_dn);
-    }
+  const std::int64_t base = n0 * row;
+  // neighbour offsets (in nodes) for this row; for axis 0 only the two end nodes differ
+  std::int64_t off_up = stride, off_dn = -stride;
+  if (axis > 0) {
+    const std::int64_t pos = axis == 1 ? row % n1 : row / n1;
+    if (pos + 1 >= na) off_up = wrap ? -(na - 1) * stride : 0;  // mask is 0 where closed
+    if (pos == 0) off_dn = wrap ? (na - 1) * stride : 0;
   }
+  const auto one = [&](std::int64_t i, std::int64_t ou, std::int64_t od) {
+    const std::int64_t node = base + i;
+    const double a = 0.25 * mu[node], b = 0.25 * md[node];
+    const double* c = in + comps * node;
+    const double* cu = in + comps * (node + ou);
+    const double* cd = in + comps * (node + od);
+    double* o = out + comps * node;
+    for (int q = 0; q < comps; ++q) o[q] = c[q] + a * (cu[q] - c[q]) + b * (cd[q] - c[q]);
+  };
+  const bool uniform = l.uniform[axis][std::size_t(row)];
+  const double ra = 0.25 * l.row_up[axis][std::size_t(row)];
+  const double rb = 0.25 * l.row_dn[axis][std::size_t(row)];
+  const double* c = in + comps * base;
+  double* o = out + comps * base;
+  if (axis == 0) {
+    // the end nodes: the neighbour across the end wraps, or is closed (mask 0)
+    one(0, n0 > 1 ? 1 : 0, wrap ? n0 - 1 : 0);
+    if (n0 > 1) one(n0 - 1, wrap ? -(n0 - 1) : 0, -1);
+    if (uniform) {
+      // the interior nodes' masks all alike: one flat run, neighbours ±comps values away
+      const std::int64_t m = comps * (n0 - 2);
+      const double* __restrict cc = c + comps;
+      double* __restrict oo = o + comps;
+      for (std::int64_t e = 0; e < m; ++e)
+        oo[e] = cc[e] + ra * (cc[e + comps] - cc[e]) + rb * (cc[e - comps] - cc[e]);
+    } else {
+      for (std::int64_t i = 1; i + 1 < n0; ++i) one(i, 1, -1);
+    }
+  } else if (uniform) {
+    // every node's masks alike: the row's neighbours are whole rows, one flat run
+    const std::int64_t m = comps * n0;
+    const double* __restrict cu = c + comps * off_up;
+    const double* __restrict cd = c + comps * off_dn;
+    double* __restrict oo = o;
+    for (std::int64_t e = 0; e < m; ++e) oo[e] = c[e] + ra * (cu[e] - c[e]) + rb * (cd[e] - c[e]);
+  } else {
+    for (std::int64_t i = 0; i < n0; ++i) one(i, off_up, off_dn);
+  }
+}
+
+/// One sweep along `axis` over the whole grid, in → out; OpenMP over rows.
+template <int C>
+inline void sweep_121(const Grid& g, const FilterLinks& l, int axis, const double* in, double* out,
+                      int comps) {
+  const std::int64_t rows = std::int64_t{g.n[1]} * g.n[2];
+#pragma omp parallel for schedule(static)
+  for (std::int64_t row = 0; row < rows; ++row) sweep_row<C>(g, l, axis, row, in, out, comps);
 }
 
 inline void sweep_121(const Grid& g, const FilterLinks& l, int axis, const double* in, double* out,
