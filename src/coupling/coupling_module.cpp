@@ -331,6 +331,7 @@ class CouplingModule final : public scene::Module {
   // two-way accumulators (per node) and diagnostics
   std::vector<double> dep_;   ///< per node: φ, β, f (3)
   std::vector<double> dval_;  ///< per particle: what it deposits (φ, β, f), exchange()
+  std::vector<std::array<Index, 2>> dspan_;  ///< per particle: its stencil's lowest, highest node
   long clamps_ = 0;
   bool warned_clamp_ = false;
   double eps_min_seen_ = 1, coupling_number_ = 0, defect_ = 0;
@@ -744,8 +745,13 @@ void CouplingModule::exchange() {
   // thread count.
   const std::size_t n = p.size();
   dval_.resize(n * kD);
+  dspan_.resize(n);
 #pragma omp parallel for schedule(static) if (n >= 512)
   for (std::size_t i = 0; i < n; ++i) {
+    const Stencil& s = st[i];
+    Index lo = nbox, hi = -1;
+    for (int k = 0; k < s.count; ++k) lo = std::min(lo, s.node[k]), hi = std::max(hi, s.node[k]);
+    dspan_[i] = {lo, hi};
     double* d = &dval_[i * kD];
     d[0] = 4.0 / 3.0 * kPi * p.r[i] * p.r[i] * p.r[i] / dV;
     d[1] = d[2] = d[3] = d[4] = 0;
@@ -767,6 +773,7 @@ void CouplingModule::exchange() {
     const Index nt = omp_get_num_threads(), t = omp_get_thread_num();
     const Index lo = nbox * t / nt, hi = nbox * (t + 1) / nt;
     for (std::size_t i = 0; i < n; ++i) {
+      if (dspan_[i][1] < lo || dspan_[i][0] >= hi) continue;  // no node of this thread's
       const Stencil& s = st[i];
       const double* d = &dval_[i * kD];
       for (int k = 0; k < s.count; ++k) {
