@@ -468,7 +468,7 @@ void CouplingModule::node_fields() {
   port_->fields(rho_, u_);
   const fluid::GridView g = port_->grid();
   const Index nbox = Index(rho_.size());
-  fields_.assign(std::size_t(nbox) * kComps, 0.0);
+  fields_.resize(std::size_t(nbox) * kComps);  // every node written below (solid: zeros)
   const fluid::ExchangeFields* ex = port_->exchange();
   const double cu = dx_ / dt_, cf = rho_f_ * dx_ / (dt_ * dt_);
   const StressInput si{
@@ -478,6 +478,7 @@ void CouplingModule::node_fields() {
 #pragma omp parallel for schedule(static)
   for (Index b = 0; b < nbox; ++b) {
     double* f = &fields_[std::size_t(b) * kComps];
+    for (int q = 0; q < kComps; ++q) f[q] = 0.0;
     if (!g.fluid[b]) continue;
     const double eps = ex ? ex->eps[b] : 1.0;
     for (int a = 0; a < 3; ++a) f[a] = u_[3 * b + a] / eps * cu;
@@ -729,7 +730,7 @@ void CouplingModule::exchange() {
   constexpr int kD = 5;
   const fluid::GridView g = port_->grid();
   const Index nbox = Index(g.n[0]) * g.n[1] * g.n[2];
-  dep_.assign(std::size_t(nbox) * kD, 0.0);
+  dep_.resize(std::size_t(nbox) * kD);  // zeroed by the scatter, each thread its own nodes
   const dem::ParticleStore& p = pm_->solver().particles();
   const Grid gv = grid_view();
   const double dV = dx_ * dx_ * dx_;
@@ -772,6 +773,7 @@ void CouplingModule::exchange() {
   {
     const Index nt = omp_get_num_threads(), t = omp_get_thread_num();
     const Index lo = nbox * t / nt, hi = nbox * (t + 1) / nt;
+    std::fill(dep_.begin() + lo * kD, dep_.begin() + hi * kD, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
       if (dspan_[i][1] < lo || dspan_[i][0] >= hi) continue;  // no node of this thread's
       const Stencil& s = st[i];
@@ -892,9 +894,10 @@ void CouplingModule::return_defect(const fluid::GridView& g, const Grid& gv,
   // acts there, and their collisions' velocities are not the macroscopic ones of u_.
   const double M = usum ? double(interval_) : 1.0;
   const Index nx = g.n[0];
-  q_.assign(3 * std::size_t(nbox), 0.0);
+  q_.resize(3 * std::size_t(nbox));
 #pragma omp parallel for schedule(static)
   for (Index b = 0; b < nbox; ++b) {
+    for (int a = 0; a < 3; ++a) q_[3 * b + a] = 0.0;
     if (!g.fluid[b] || ex.kb[b] == 0) continue;
     if (usum && g.open_x && (b % nx == 0 || b % nx == nx - 1)) continue;
     const double ie = 1 / ex.eps[b];
