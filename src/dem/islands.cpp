@@ -181,9 +181,7 @@ long DemSolver::form_islands() {
 
 void DemSolver::solve_islands(Real Ts, Real& maxd2) {
   if (island_first_.size() < 2 || island_.empty()) return;
-  prepare_islands();
-  const IslandTally t = step_islands(Ts, true, island_.size() >= kStepParallelMin ? team_.size : 1,
-                                     0, island_list_.size());
+  const IslandTally t = step_islands(Ts, true, island_.size() >= kStepParallelMin ? team_.size : 1);
   commit_islands(t, maxd2);
 }
 
@@ -216,13 +214,10 @@ void DemSolver::restore_islands() {
   }
 }
 
-void DemSolver::island_positions(std::size_t lo, std::size_t hi) {
-  for (std::size_t k = lo; k < hi; ++k) {
-    const auto c = static_cast<std::size_t>(island_list_[k]);
-    for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q) {
-      const auto i = static_cast<std::size_t>(island_[static_cast<std::size_t>(q)]);
-      posr_[i] = PosR{p_.x[i], p_.y[i], p_.z[i], p_.r[i]};
-    }
+void DemSolver::island_positions() {
+  for (const std::int32_t m : island_) {
+    const auto i = static_cast<std::size_t>(m);
+    posr_[i] = PosR{p_.x[i], p_.y[i], p_.z[i], p_.r[i]};
   }
 }
 
@@ -232,34 +227,6 @@ void DemSolver::prepare_islands() {
     for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q)
       mr_loc_[static_cast<std::size_t>(island_[static_cast<std::size_t>(q)])] =
           static_cast<std::int32_t>(q - island_first_[c]);
-  // The islands without an anchor first, then those held by a frozen particle (its pair sweep
-  // in the busy sub-steps updates the anchor contact's history, which their step reads).
-  const std::int64_t* first = nl_.first.data();
-  const std::int64_t* in_first = nl_.in_first.data();
-  const std::int32_t* in_pair = nl_.in_pair.data();
-  auto anchored = [&](std::size_t c) {
-    for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q) {
-      const auto i = static_cast<std::size_t>(island_[static_cast<std::size_t>(q)]);
-      for (std::int64_t k = first[i]; k < first[i + 1]; ++k)
-        if (hist_[static_cast<std::size_t>(k)].active &&
-            mr_cand_[static_cast<std::size_t>(nl_.pj[k])] != 3)
-          return true;
-      for (std::int64_t p = in_first[i]; p < in_first[i + 1]; ++p) {
-        const std::int64_t k = in_pair[p];
-        if (hist_[static_cast<std::size_t>(k)].active &&
-            mr_cand_[static_cast<std::size_t>(nl_.pi[k])] != 3)
-          return true;
-      }
-    }
-    return false;
-  };
-  island_list_.clear();
-  std::vector<std::int32_t>& held = island_held_;
-  held.clear();
-  for (std::size_t c = 0; c < ni; ++c)
-    (anchored(c) ? held : island_list_).push_back(static_cast<std::int32_t>(c));
-  island_unanchored_ = island_list_.size();
-  island_list_.insert(island_list_.end(), held.begin(), held.end());
 }
 
 void DemSolver::IslandTally::add(const IslandTally& o) {
@@ -268,21 +235,22 @@ void DemSolver::IslandTally::add(const IslandTally& o) {
   m2 = std::max(m2, o.m2);
 }
 
-DemSolver::IslandTally DemSolver::step_islands(Real Ts, bool posr, int team, std::size_t lo,
-                                               std::size_t hi) {
-  std::atomic<std::size_t> next{lo};
+DemSolver::IslandTally DemSolver::step_islands(Real Ts, bool posr, int team) {
+  prepare_islands();
+  std::atomic<std::size_t> next{0};
   IslandTally t;
   detail::run_team(team, [&] {
-    const IslandTally mine = island_worker(Ts, posr, next, hi);
+    const IslandTally mine = island_worker(Ts, posr, next);
 #pragma omp critical(lbdem_island_tally)
     t.add(mine);
   });
   return t;
 }
 
-DemSolver::IslandTally DemSolver::island_worker(Real Ts, bool posr, std::atomic<std::size_t>& next,
-                                                std::size_t hi) {
+DemSolver::IslandTally DemSolver::island_worker(Real Ts, bool posr,
+                                                std::atomic<std::size_t>& next) {
   ParticleStore& P = p_;
+  const std::size_t ni = island_first_.size() - 1;
   const Real dt = cfg_.dt, h = Ts;
   const Real tv = Ts - 0.5 * dt;  // the velocity's time: the plain second half kick follows
   const int D = cfg_.dimension == 2 ? 2 : 3;
@@ -304,8 +272,7 @@ DemSolver::IslandTally DemSolver::island_worker(Real Ts, bool posr, std::atomic<
     Eigen::LDLT<Eigen::MatrixXd> dense;
     // Islands taken one at a time from the shared counter: each is solved on its own, so
     // which thread takes which changes nothing.
-    for (std::size_t k = next++; k < hi; k = next++) {
-      const auto c = static_cast<std::size_t>(island_list_[k]);
+    for (std::size_t c = next++; c < ni; c = next++) {
       const std::int64_t q0 = island_first_[c], nc = island_first_[c + 1] - q0;
       const int N = static_cast<int>(nc) * D;
       const bool use_dense = N <= kDenseMax;

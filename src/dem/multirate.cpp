@@ -516,25 +516,16 @@ long DemSolver::multirate_window(long L) {
       times_.contacts += seconds(t1, Clock::now());
     }
   };
-  // Islands beside the sub-steps: the step of an island without an anchor reads only its
-  // members and what the window holds fixed, and no busy particle can reach a member within
-  // the window (its allowance), so with the busy sub-steps on one thread and a second one free
-  // (the run has two or more) those islands take their step there at the same time, to the
-  // window's planned end L Δt; the first thread joins them when its sub-steps are done. The
-  // members' posr_, which the busy pair sweeps read, are written after both. An island held by
-  // a frozen particle waits for the end of the sub-steps (the frozen one's pair sweep updates
-  // the anchor contact's history). A window that splits early puts the members back and steps
-  // every island again to its end. The same bits as one thread.
-  const bool beside = team == 1 && !team_.one &&
-                      (omp_get_max_threads() >= 2 || islands_ahead_first_) && !island_.empty();
+  // Islands beside the sub-steps: their step reads only the members, their anchors and what
+  // the window holds fixed, and no busy particle can reach a member within the window (its
+  // allowance), so with the busy sub-steps on one thread and a second one free (the run has
+  // two or more) the islands take their step there at the same time, to the window's planned
+  // end L Δt; the first thread joins them when its sub-steps are done. The members' posr_,
+  // which the busy pair sweeps read, are written after both; a window that splits early puts
+  // the members back and steps them again to its end. The same bits either way.
+  const bool beside = team == 1 && !team_.one && omp_get_max_threads() >= 2 && !island_.empty();
   IslandTally ahead;
-  if (beside && islands_ahead_first_) {
-    save_islands();
-    prepare_islands();
-    std::atomic<std::size_t> next{0};
-    ahead = island_worker(static_cast<Real>(L) * dt, false, next, island_unanchored_);
-    substeps();
-  } else if (beside) {
+  if (beside) {
     save_islands();
     prepare_islands();
     std::atomic<std::size_t> next{0};
@@ -548,7 +539,7 @@ long DemSolver::multirate_window(long L) {
       }
       IslandTally mine;
 #pragma omp parallel num_threads(1)
-      mine = island_worker(static_cast<Real>(L) * dt, false, next, island_unanchored_);
+      mine = island_worker(static_cast<Real>(L) * dt, false, next);
 #pragma omp critical(lbdem_island_tally)
       ahead.add(mine);
     }
@@ -569,11 +560,8 @@ long DemSolver::multirate_window(long L) {
   // Islands: one implicit step to Ts, their velocity half a sub-step earlier (their forces
   // are evaluated below, with the busy ones').
   mr_.beside += beside ? 1 : 0;
-  if (beside) mr_.beside_held += static_cast<long>(island_list_.size() - island_unanchored_);
   if (beside && last) {
-    island_positions(0, island_unanchored_);
-    const int it = island_.size() >= kStepParallelMin ? team_.size : 1;
-    ahead.add(step_islands(Ts, true, it, island_unanchored_, island_list_.size()));
+    island_positions();
     commit_islands(ahead, maxf);
   } else {
     if (beside) restore_islands(), ++mr_.beside_redone;

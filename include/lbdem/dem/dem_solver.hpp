@@ -118,7 +118,6 @@ struct MultirateStats {
   long island_excess = 0;   ///< island members that moved beyond their bound (no overlap)
   long beside = 0;          ///< windows whose islands were stepped beside the busy sub-steps
   long beside_redone = 0;   ///< of those, ended early: the islands stepped again to the end
-  long beside_held = 0;     ///< islands held by a frozen particle, stepped after the sub-steps
 };
 
 /// Statistics for series.csv and the checks (all deterministic: serial sums).
@@ -188,10 +187,6 @@ class DemSolver {
   /// only the speed. Off (or LBDEM_DEM_TEAM=all in the environment): always the full team;
   /// LBDEM_DEM_TEAM=one: always one thread.
   void set_adaptive_team(bool on) { team_.adaptive = on; }
-  /// Test hook: the islands that multirate_window steps beside the busy sub-steps are stepped
-  /// before them, on the calling thread, at any thread count: a fixed order in which any
-  /// dependence between the two shows as a difference from the plain order.
-  void set_islands_ahead_first(bool on) { islands_ahead_first_ = on; }
   long removed() const { return removed_; }
   long rebuilds() const { return rebuilds_; }
   std::size_t pair_count() const { return nl_.pi.size(); }
@@ -295,26 +290,20 @@ class DemSolver {
     Real m2 = 0;
     void add(const IslandTally& o);
   };
-  /// solve_islands' parts. prepare_islands: the members' local indices (mr_loc_) and the
-  /// islands listed (island_list_) without an anchor first (island_unanchored_ of them), then
-  /// those held by a frozen particle. step_islands: the step of the listed islands lo ≤ k < hi
-  /// (the members' state; their posr_ only if `posr`) on a team of `team`, each thread taking
-  /// islands from a shared counter (island_worker) and counting what it did. check_islands:
-  /// the band and apart checks once every particle is at Ts (their reject count);
-  /// commit_islands: the tally into the counters. save/restore_islands keep the members'
-  /// state across a step tried ahead of the window's end (multirate_window); island_positions
-  /// writes the posr_ of the listed islands lo ≤ k < hi.
+  /// solve_islands' parts: the step (the members' state; their posr_ only if `posr`), on a team
+  /// of `team`; the band and apart checks once every particle is at Ts (their reject count);
+  /// the tally into the counters. save/restore_islands keep the members' state across a step
+  /// tried ahead of the window's end (multirate_window); island_positions writes their posr_.
+  IslandTally step_islands(Real Ts, bool posr, int team);
+  /// The members' local indices (mr_loc_) for the steps that follow; then each thread of a
+  /// step takes islands from `next` until none is left, and returns what it counted.
   void prepare_islands();
-  IslandTally step_islands(Real Ts, bool posr, int team, std::size_t lo, std::size_t hi);
-  IslandTally island_worker(Real Ts, bool posr, std::atomic<std::size_t>& next, std::size_t hi);
+  IslandTally island_worker(Real Ts, bool posr, std::atomic<std::size_t>& next);
   long check_islands();
   void commit_islands(const IslandTally& t, Real& maxd2);
   void save_islands();
   void restore_islands();
-  void island_positions(std::size_t lo, std::size_t hi);
-  std::vector<std::int32_t> island_list_, island_held_;
-  std::size_t island_unanchored_ = 0;
-  bool islands_ahead_first_ = false;
+  void island_positions();
   std::vector<Real> island_save_;              ///< 16 values per member: x, v, v0, ω, J, KΔt
   std::vector<std::int32_t> island_;           ///< member slots grouped by island
   std::vector<std::int64_t> island_first_{0};  ///< CSR offsets of the islands in island_

@@ -466,14 +466,13 @@ namespace {
 /// defaults (islands, interval auto) on `threads` threads; the island share of the particle-steps
 /// and the windows whose islands were stepped beside the busy sub-steps (and stepped again).
 std::vector<double> default_state(int threads, double t_end, double& island_share, long& beside,
-                                  long& redone, long* held = nullptr, bool ahead_first = false) {
+                                  long& redone) {
   omp_set_num_threads(threads);
   std::string deck = channel_deck(
       8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n", {}, 6.5e6);
   deck.replace(deck.find("steps = 1\n"), 10, "");
   Run r = make(deck, {fmt::format("simulation.end_time={:.17g}", t_end), "simulation.seed=2"});
   r.solver().set_adaptive_team(false);
-  r.solver().set_islands_ahead_first(ahead_first);
   for (long k = 0; k < r.s.steps; ++k) r.s.step();
   const auto& p = r.solver().particles();
   std::vector<double> out(6 * p.size());
@@ -485,7 +484,6 @@ std::vector<double> default_state(int threads, double t_end, double& island_shar
   const auto& m = r.solver().multirate_stats();
   island_share = m.island / (m.busy + m.free + m.island);
   beside = m.beside, redone = m.beside_redone;
-  if (held) *held = m.beside_held;
   return out;
 }
 
@@ -511,31 +509,6 @@ TEST(Multirate, IslandsGiveTheSameBitsOnOneAndTwoThreads) {
       "islands, 1 vs 2 threads: {} values differ of {}; island share {:.3f}; windows with the "
       "islands beside the sub-steps {} ({} stepped again)\n",
       differ, a.size(), s1, beside2, redone2);
-}
-
-TEST(Multirate, IslandsBesideTheSubStepsDependOnNothingTheyDo) {
-  // The islands stepped beside the busy sub-steps are stepped here before them, on one thread:
-  // if either read what the other writes within the window (the busy pair sweeps read the
-  // members' positions), this order would give other bits than the plain one (islands after
-  // the sub-steps). Islands held by a frozen particle stay after the sub-steps (the frozen
-  // one's pair sweep reads the members and updates the anchor contact's history): the count
-  // shows they were kept there. (Stepping them ahead too changed no bit in this scene; it
-  // changed the full 2D A.4 run at t = 1.31 s on 2 threads, where the order is not fixed.)
-  double s0 = 0, s1 = 0;
-  long b0 = 0, r0 = 0, b1 = 0, r1 = 0, held = 0;
-  const auto a = default_state(1, 0.03, s0, b0, r0);
-  const auto b = default_state(1, 0.03, s1, b1, r1, &held, true);
-  omp_set_num_threads(2);
-  ASSERT_EQ(a.size(), b.size());
-  long differ = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
-  EXPECT_EQ(differ, 0) << "the islands stepped ahead change the result";
-  EXPECT_GT(b1, 100) << "few windows with islands ahead: nothing tested";
-  EXPECT_GT(held, 0) << "no island held by a frozen particle: its case is not tested";
-  fmt::print(
-      "islands ahead of the sub-steps: {} values differ of {}; {} windows, {} stepped "
-      "again, {} held islands after the sub-steps\n",
-      differ, a.size(), b1, r1, held);
 }
 
 // The analysis samples on the scene's clock when a loop step spans several fluid steps
