@@ -27,7 +27,6 @@
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -180,99 +179,36 @@ long DemSolver::form_islands() {
 }
 
 void DemSolver::solve_islands(Real Ts, Real& maxd2) {
-  if (island_first_.size() < 2 || island_.empty()) return;
-  const IslandTally t = step_islands(Ts, true, island_.size() >= kStepParallelMin ? team_.size : 1);
-  commit_islands(t, maxd2);
-}
-
-void DemSolver::commit_islands(const IslandTally& t, Real& maxd2) {
-  mr_.island_rejects += t.rejects + check_islands();
-  mr_.island_excess += t.excess;
-  maxd2 = std::max(maxd2, t.m2);
-}
-
-void DemSolver::save_islands() {
-  const ParticleStore& P = p_;
-  island_save_.resize(16 * island_.size());
-  Real* o = island_save_.data();
-  for (const std::int32_t m : island_) {
-    const auto i = static_cast<std::size_t>(m);
-    for (const std::vector<Real>* a : {&P.x, &P.y, &P.z, &P.vx, &P.vy, &P.vz, &P.v0x, &P.v0y,
-                                       &P.v0z, &P.wx, &P.wy, &P.wz, &P.jx, &P.jy, &P.jz, &P.kdt})
-      *o++ = (*a)[i];
-  }
-}
-
-void DemSolver::restore_islands() {
-  ParticleStore& P = p_;
-  const Real* o = island_save_.data();
-  for (const std::int32_t m : island_) {
-    const auto i = static_cast<std::size_t>(m);
-    for (std::vector<Real>* a : {&P.x, &P.y, &P.z, &P.vx, &P.vy, &P.vz, &P.v0x, &P.v0y, &P.v0z,
-                                 &P.wx, &P.wy, &P.wz, &P.jx, &P.jy, &P.jz, &P.kdt})
-      (*a)[i] = *o++;
-  }
-}
-
-void DemSolver::island_positions() {
-  for (const std::int32_t m : island_) {
-    const auto i = static_cast<std::size_t>(m);
-    posr_[i] = PosR{p_.x[i], p_.y[i], p_.z[i], p_.r[i]};
-  }
-}
-
-void DemSolver::prepare_islands() {
-  const std::size_t ni = island_first_.size() - 1;
-  for (std::size_t c = 0; c < ni; ++c)
-    for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q)
-      mr_loc_[static_cast<std::size_t>(island_[static_cast<std::size_t>(q)])] =
-          static_cast<std::int32_t>(q - island_first_[c]);
-}
-
-void DemSolver::IslandTally::add(const IslandTally& o) {
-  rejects += o.rejects;
-  excess += o.excess;
-  m2 = std::max(m2, o.m2);
-}
-
-DemSolver::IslandTally DemSolver::step_islands(Real Ts, bool posr, int team) {
-  prepare_islands();
-  std::atomic<std::size_t> next{0};
-  IslandTally t;
-  detail::run_team(team, [&] {
-    const IslandTally mine = island_worker(Ts, posr, next);
-#pragma omp critical(lbdem_island_tally)
-    t.add(mine);
-  });
-  return t;
-}
-
-DemSolver::IslandTally DemSolver::island_worker(Real Ts, bool posr,
-                                                std::atomic<std::size_t>& next) {
   ParticleStore& P = p_;
   const std::size_t ni = island_first_.size() - 1;
+  if (ni == 0 || island_.empty()) return;
   const Real dt = cfg_.dt, h = Ts;
   const Real tv = Ts - 0.5 * dt;  // the velocity's time: the plain second half kick follows
   const int D = cfg_.dimension == 2 ? 2 : 3;
   const bool drag = drag_on_, damp = cfg_.choice.damping;
   const std::size_t n_ext = std::min(ext_[0].size(), P.size());
   const V3 g = cfg_.gravity;
+  const Real lo_ratio = island_min_overlap_ratio();
   const contact::ContactMaterial& mat = cfg_.pair;
   const std::int64_t* first = nl_.first.data();
   const std::int64_t* in_first = nl_.in_first.data();
   const std::int32_t* in_pair = nl_.in_pair.data();
   long rejects = 0, excess = 0;
   Real m2 = 0;
-  {
+  const int team = island_.size() >= kStepParallelMin ? team_.size : 1;
+  for (std::size_t c = 0; c < ni; ++c)
+    for (auto q = island_first_[c]; q < island_first_[c + 1]; ++q)
+      mr_loc_[static_cast<std::size_t>(island_[static_cast<std::size_t>(q)])] =
+          static_cast<std::int32_t>(q - island_first_[c]);
+  detail::run_team(team, [&] {
     Eigen::MatrixXd A;
     Eigen::VectorXd b, v;
     std::vector<Eigen::Triplet<double>> trip;
     Eigen::SparseMatrix<double> As;
     SymbolicCache& cache = symbolic_cache();
     Eigen::LDLT<Eigen::MatrixXd> dense;
-    // Islands taken one at a time from the shared counter: each is solved on its own, so
-    // which thread takes which changes nothing.
-    for (std::size_t c = next++; c < ni; c = next++) {
+#pragma omp for schedule(dynamic, 4) reduction(+ : rejects, excess) reduction(max : m2)
+    for (std::size_t c = 0; c < ni; ++c) {
       const std::int64_t q0 = island_first_[c], nc = island_first_[c + 1] - q0;
       const int N = static_cast<int>(nc) * D;
       const bool use_dense = N <= kDenseMax;
@@ -401,32 +337,14 @@ DemSolver::IslandTally DemSolver::island_worker(Real Ts, bool posr,
             if (D == 3) P.jz[i] += tv * ext_[2][i];
           }
         }
-        if (posr) posr_[i] = PosR{P.x[i], P.y[i], P.z[i], P.r[i]};
+        posr_[i] = PosR{P.x[i], P.y[i], P.z[i], P.r[i]};
         const Real dx = P.x[i] - P.xb[i], dy = P.y[i] - P.yb[i], dz = P.z[i] - P.zb[i];
         m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
         if (!ok) ++rejects;
         if (std::sqrt(disp2) > mr_d_[i]) ++excess;
       }
-    }
-  }
-  return IslandTally{rejects, excess, m2};
-}
-
-long DemSolver::check_islands() {
-  // Every contact still in the band, every pair apart still apart (checked from each member's
-  // first-list pairs and its anchors), once every particle is at the window's end.
-  const ParticleStore& P = p_;
-  const std::size_t ni = island_first_.size() - 1;
-  const Real lo_ratio = island_min_overlap_ratio();
-  const std::int64_t* first = nl_.first.data();
-  const std::int64_t* in_first = nl_.in_first.data();
-  const std::int32_t* in_pair = nl_.in_pair.data();
-  long rejects = 0;
-  const int team = island_.size() >= kStepParallelMin ? team_.size : 1;
-  detail::run_team(team, [&] {
-#pragma omp for schedule(dynamic, 4) reduction(+ : rejects)
-    for (std::size_t c = 0; c < ni; ++c) {
-      const std::int64_t q0 = island_first_[c], nc = island_first_[c + 1] - q0;
+      // Every contact still in the band (checked from each member's first-list pairs and its
+      // anchors).
       for (std::int64_t a = 0; a < nc; ++a) {
         const auto i = static_cast<std::size_t>(island_[static_cast<std::size_t>(q0 + a)]);
         auto band = [&](std::int64_t k) {
@@ -455,7 +373,9 @@ long DemSolver::check_islands() {
       }
     }
   });
-  return rejects;
+  mr_.island_rejects += rejects;
+  mr_.island_excess += excess;
+  maxd2 = std::max(maxd2, m2);
 }
 
 }  // namespace lbdem::dem

@@ -19,7 +19,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -467,134 +466,92 @@ long DemSolver::multirate_window(long L) {
   const bool drag = drag_on_, remove_x = cfg_.remove_outside_x;
   if (kick_c_.size() < n) kick_c_.resize(n);
   const int team = na >= kStepParallelMin ? team_.size : 1;
-  // The busy particles' sub-steps, up to the one that splits the window (the last, or one where
-  // a check asks for the end now).
-  long s = 0;
-  Real maxd2 = 0;
-  int viol = 0, leave = 0;
-  auto substeps = [&] {
-    for (s = 1; s <= L; ++s) {
-      const auto ts = Clock::now();
-      const bool last = s == L;
-      maxd2 = 0;
-      viol = leave = 0;
-      bool split = false;
-      froze_flag_ = 0;
-      probe_hit_flag_ = 0;
-      Clock::time_point t1 = ts;
-      detail::run_team(team, [&] {
-        if (drag)
-          first_kick_drag(maxd2, act, na);
-        else
-          kick_drift(maxd2, act, na);
-#pragma omp for schedule(static) reduction(max : viol)
-        for (std::size_t q = 0; q < na; ++q) {
-          const auto i = static_cast<std::size_t>(act[q]);
-          const Real dx = p_.x[i] - mr_x0_[q][0], dy = p_.y[i] - mr_x0_[q][1],
-                     dz = p_.z[i] - mr_x0_[q][2];
-          if (dx * dx + dy * dy + dz * dz > mr_allow2_[q]) viol = 1;
-        }
-        if (remove_x) {
-#pragma omp single
-          leave = mark_outside_x(act, na);
-        }
-        const bool sp = last || need_rebuild_ || leave || viol || maxd2 > lim2;
-#pragma omp master
-        {
-          split = sp;
-          t1 = Clock::now();
-        }
-        if (!sp) force_team(true, act, na);
-      });
-      time_ += dt;
-      ++steps_;
-      ++times_.steps;
-      times_.integrate += seconds(ts, t1);
-      if (split) return;
-      if (froze_flag_) need_rebuild_ = true;
-      wall_probe_active_ = probe_hit_flag_ != 0;
-      times_.contacts += seconds(t1, Clock::now());
-    }
-  };
-  // Islands beside the sub-steps: their step reads only the members, their anchors and what
-  // the window holds fixed, and no busy particle can reach a member within the window (its
-  // allowance), so with the busy sub-steps on one thread and a second one free (the run has
-  // two or more) the islands take their step there at the same time, to the window's planned
-  // end L Δt; the first thread joins them when its sub-steps are done. The members' posr_,
-  // which the busy pair sweeps read, are written after both; a window that splits early puts
-  // the members back and steps them again to its end. The same bits either way.
-  const bool beside = team == 1 && !team_.one && omp_get_max_threads() >= 2 && !island_.empty();
-  IslandTally ahead;
-  if (beside) {
-    save_islands();
-    prepare_islands();
-    std::atomic<std::size_t> next{0};
-#pragma omp parallel num_threads(2)
-    {
-      // each part in a team of its own (an inactive nested region), where its orphaned
-      // worksharing binds; with one thread granted, both parts in turn
-      if (omp_get_thread_num() == 0) {
-#pragma omp parallel num_threads(1)
-        substeps();
-      }
-      IslandTally mine;
-#pragma omp parallel num_threads(1)
-      mine = island_worker(static_cast<Real>(L) * dt, false, next);
-#pragma omp critical(lbdem_island_tally)
-      ahead.add(mine);
-    }
-  } else {
-    substeps();
-  }
-  // The split: every particle to Ts.
-  const auto t2 = Clock::now();
-  const bool last = s == L;
-  const Real Ts = static_cast<Real>(s) * dt;
-  // The clean end (last sub-step, nothing due): the free particles fly to Ts whole (their
-  // forces need no evaluation: no contact can reach them), and the busy ones finish their
-  // sub-step alone, seeing the free partners at their new places. Otherwise every particle
-  // is evaluated: the free ones fly to Ts with their velocity half a sub-step earlier.
-  const bool clean = last && !need_rebuild_ && !leave && !viol && maxd2 <= lim2;
-  Real maxf = 0;
-  sync_free(Ts, clean, maxf);
-  // Islands: one implicit step to Ts, their velocity half a sub-step earlier (their forces
-  // are evaluated below, with the busy ones').
-  mr_.beside += beside ? 1 : 0;
-  if (beside && last) {
-    island_positions();
-    commit_islands(ahead, maxf);
-  } else {
-    if (beside) restore_islands(), ++mr_.beside_redone;
-    solve_islands(Ts, maxf);
-  }
-  int leave_free = remove_x ? mark_outside_x(free_.data(), free_.size()) : 0;
-  if (remove_x && !island_.empty()) leave_free |= mark_outside_x(island_.data(), island_.size());
-  const auto t3 = Clock::now();
-  times_.multirate += seconds(t2, t3);
-  mr_.busy += static_cast<double>(s) * static_cast<double>(na);
-  mr_.free += static_cast<double>(s) * static_cast<double>(free_.size());
-  mr_.island += static_cast<double>(s) * static_cast<double>(island_.size());
-  if (clean) {
-    // (The classification keeps every free flight inside the skin and the open ends; were
-    // it not so by rounding, the next step's checks rebuild.)
-    if (leave_free || maxf > lim2) need_rebuild_ = true;
+  for (long s = 1; s <= L; ++s) {
+    const auto ts = Clock::now();
+    const bool last = s == L;
+    Real maxd2 = 0;
+    int viol = 0, leave = 0;
+    bool split = false;
     froze_flag_ = 0;
     probe_hit_flag_ = 0;
-    const std::int32_t* ev = island_.empty() ? act : eval_.data();
-    const std::size_t ne = island_.empty() ? na : eval_.size();
-    detail::run_team(ne >= kStepParallelMin ? team_.size : 1, [&] { force_team(true, ev, ne); });
+    Clock::time_point t1 = ts;
+    detail::run_team(team, [&] {
+      if (drag)
+        first_kick_drag(maxd2, act, na);
+      else
+        kick_drift(maxd2, act, na);
+#pragma omp for schedule(static) reduction(max : viol)
+      for (std::size_t q = 0; q < na; ++q) {
+        const auto i = static_cast<std::size_t>(act[q]);
+        const Real dx = p_.x[i] - mr_x0_[q][0], dy = p_.y[i] - mr_x0_[q][1],
+                   dz = p_.z[i] - mr_x0_[q][2];
+        if (dx * dx + dy * dy + dz * dz > mr_allow2_[q]) viol = 1;
+      }
+      if (remove_x) {
+#pragma omp single
+        leave = mark_outside_x(act, na);
+      }
+      const bool sp = last || need_rebuild_ || leave || viol || maxd2 > lim2;
+#pragma omp master
+      {
+        split = sp;
+        t1 = Clock::now();
+      }
+      if (!sp) force_team(true, act, na);
+    });
+    time_ += dt;
+    ++steps_;
+    ++times_.steps;
+    times_.integrate += seconds(ts, t1);
+    if (split) {
+      const auto t2 = Clock::now();
+      const Real Ts = static_cast<Real>(s) * dt;
+      // The clean end (last sub-step, nothing due): the free particles fly to Ts whole (their
+      // forces need no evaluation: no contact can reach them), and the busy ones finish their
+      // sub-step alone, seeing the free partners at their new places. Otherwise every particle
+      // is evaluated: the free ones fly to Ts with their velocity half a sub-step earlier.
+      const bool clean = last && !need_rebuild_ && !leave && !viol && maxd2 <= lim2;
+      Real maxf = 0;
+      sync_free(Ts, clean, maxf);
+      // Islands: one implicit step to Ts, their velocity half a sub-step earlier (their forces
+      // are evaluated below, with the busy ones').
+      solve_islands(Ts, maxf);
+      int leave_free = remove_x ? mark_outside_x(free_.data(), free_.size()) : 0;
+      if (remove_x && !island_.empty())
+        leave_free |= mark_outside_x(island_.data(), island_.size());
+      const auto t3 = Clock::now();
+      times_.multirate += seconds(t2, t3);
+      mr_.busy += static_cast<double>(s) * static_cast<double>(na);
+      mr_.free += static_cast<double>(s) * static_cast<double>(free_.size());
+      mr_.island += static_cast<double>(s) * static_cast<double>(island_.size());
+      if (clean) {
+        // (The classification keeps every free flight inside the skin and the open ends; were
+        // it not so by rounding, the next step's checks rebuild.)
+        if (leave_free || maxf > lim2) need_rebuild_ = true;
+        froze_flag_ = 0;
+        probe_hit_flag_ = 0;
+        const std::int32_t* ev = island_.empty() ? act : eval_.data();
+        const std::size_t ne = island_.empty() ? na : eval_.size();
+        detail::run_team(ne >= kStepParallelMin ? team_.size : 1,
+                         [&] { force_team(true, ev, ne); });
+        if (froze_flag_) need_rebuild_ = true;
+        wall_probe_active_ = probe_hit_flag_ != 0;
+        times_.contacts += seconds(t3, Clock::now());
+        return s;
+      }
+      if (need_rebuild_ || leave || leave_free || std::max(maxd2, maxf) > lim2) {
+        rebuild();
+        times_.neighbors += seconds(t3, Clock::now());
+      }
+      compute_forces(true);  // every particle: the free ones' second half kick included
+      if (!last) ++mr_.early;
+      return s;
+    }
     if (froze_flag_) need_rebuild_ = true;
     wall_probe_active_ = probe_hit_flag_ != 0;
-    times_.contacts += seconds(t3, Clock::now());
-    return s;
+    times_.contacts += seconds(t1, Clock::now());
   }
-  if (need_rebuild_ || leave || leave_free || std::max(maxd2, maxf) > lim2) {
-    rebuild();
-    times_.neighbors += seconds(t3, Clock::now());
-  }
-  compute_forces(true);  // every particle: the free ones' second half kick included
-  if (!last) ++mr_.early;
-  return s;
+  return L;  // not reached: the last sub-step always splits
 }
 
 }  // namespace lbdem::dem

@@ -4,7 +4,6 @@
 // and an external-force hook (fluid coupling).
 #pragma once
 #include <array>
-#include <atomic>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -116,8 +115,6 @@ struct MultirateStats {
   long island_rejects = 0;  ///< island solves that failed, contacts that left the band, pairs
                             ///< apart that overlap after an island step (should stay 0)
   long island_excess = 0;   ///< island members that moved beyond their bound (no overlap)
-  long beside = 0;          ///< windows whose islands were stepped beside the busy sub-steps
-  long beside_redone = 0;   ///< of those, ended early: the islands stepped again to the end
 };
 
 /// Statistics for series.csv and the checks (all deterministic: serial sums).
@@ -284,27 +281,6 @@ class DemSolver {
   long form_islands();
   /// One backward Euler step of length Ts for every island; max displacement² since the build.
   void solve_islands(Real Ts, Real& maxd2);
-  /// What an island step counts: failed solves, members beyond their bound, displacement².
-  struct IslandTally {
-    long rejects = 0, excess = 0;
-    Real m2 = 0;
-    void add(const IslandTally& o);
-  };
-  /// solve_islands' parts: the step (the members' state; their posr_ only if `posr`), on a team
-  /// of `team`; the band and apart checks once every particle is at Ts (their reject count);
-  /// the tally into the counters. save/restore_islands keep the members' state across a step
-  /// tried ahead of the window's end (multirate_window); island_positions writes their posr_.
-  IslandTally step_islands(Real Ts, bool posr, int team);
-  /// The members' local indices (mr_loc_) for the steps that follow; then each thread of a
-  /// step takes islands from `next` until none is left, and returns what it counted.
-  void prepare_islands();
-  IslandTally island_worker(Real Ts, bool posr, std::atomic<std::size_t>& next);
-  long check_islands();
-  void commit_islands(const IslandTally& t, Real& maxd2);
-  void save_islands();
-  void restore_islands();
-  void island_positions();
-  std::vector<Real> island_save_;              ///< 16 values per member: x, v, v0, ω, J, KΔt
   std::vector<std::int32_t> island_;           ///< member slots grouped by island
   std::vector<std::int64_t> island_first_{0};  ///< CSR offsets of the islands in island_
   std::vector<std::int32_t> eval_;             ///< busy and island slots, ascending

@@ -463,10 +463,8 @@ TEST(Multirate, IslandsAndIntervalKeepTheAggregateStatistics) {
 namespace {
 
 /// Positions and velocities by id after the bench scene at the paper's stiffness with the
-/// defaults (islands, interval auto) on `threads` threads; the island share of the particle-steps
-/// and the windows whose islands were stepped beside the busy sub-steps (and stepped again).
-std::vector<double> default_state(int threads, double t_end, double& island_share, long& beside,
-                                  long& redone) {
+/// defaults (islands, interval auto) on `threads` threads.
+std::vector<double> default_state(int threads, double t_end, double& island_share) {
   omp_set_num_threads(threads);
   std::string deck = channel_deck(
       8 * kH, "[particles.init]\nmode = \"random\"\nsolid_fraction = 0.1\n", {}, 6.5e6);
@@ -483,32 +481,22 @@ std::vector<double> default_state(int threads, double t_end, double& island_shar
   }
   const auto& m = r.solver().multirate_stats();
   island_share = m.island / (m.busy + m.free + m.island);
-  beside = m.beside, redone = m.beside_redone;
   return out;
 }
 
 }  // namespace
 
 TEST(Multirate, IslandsGiveTheSameBitsOnOneAndTwoThreads) {
-  // On 2 threads the islands are stepped beside the busy sub-steps (on the second thread, ahead
-  // to the window's planned end); a window that ends early steps them again. Both must give
-  // the bits of 1 thread, where neither happens.
   double s1 = 0, s2 = 0;
-  long beside1 = 0, redone1 = 0, beside2 = 0, redone2 = 0;
-  const auto a = default_state(1, 0.03, s1, beside1, redone1);
-  const auto b = default_state(2, 0.03, s2, beside2, redone2);
+  const auto a = default_state(1, 0.03, s1), b = default_state(2, 0.03, s2);
   omp_set_num_threads(2);
   ASSERT_EQ(a.size(), b.size());
   long differ = 0;
   for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
   EXPECT_EQ(differ, 0) << "1 and 2 threads differ";
   EXPECT_GT(s1, 0.05) << "few island steps: nothing tested";
-  EXPECT_EQ(beside1, 0);
-  EXPECT_GT(beside2, 0) << "no island step beside the sub-steps on 2 threads: nothing tested";
-  fmt::print(
-      "islands, 1 vs 2 threads: {} values differ of {}; island share {:.3f}; windows with the "
-      "islands beside the sub-steps {} ({} stepped again)\n",
-      differ, a.size(), s1, beside2, redone2);
+  fmt::print("islands, 1 vs 2 threads: {} values differ of {}; island share {:.3f}\n", differ,
+             a.size(), s1);
 }
 
 // The analysis samples on the scene's clock when a loop step spans several fluid steps
