@@ -521,10 +521,10 @@ TEST(CouplingFilter, Symmetry) {
 }
 
 TEST(CouplingFilter, RowRunsMatchNodeByNode) {
-  // The sweeps take rows whose links are all open (or all closed) as one flat run: the same
+  // The sweeps take a row whose nodes all have the same link masks as one flat run: the same
   // expression per value, so the result must be bitwise the node-by-node formula of diffuse()'s
   // comment, written out here from the coordinates. Grids with every kind of row: a pipe (open,
-  // closed and wall rows), the same with scattered solid nodes (mixed rows along x), a closed-x
+  // closed and wall rows), the same with scattered solid nodes (rows of mixed masks), a closed-x
   // pipe (end nodes without a wrap), a box periodic across y, and a 2D channel.
   Rng rng{23};
   auto reference = [](const Grid& g, int passes, std::vector<double> f, int comps) {

@@ -16,13 +16,12 @@ namespace detail {
 /// open (both nodes fluid, inside the box or across a periodic end), else 0; dn likewise for
 /// node − e_a. Built once per grid (the solid pattern does not change).
 /// uniform[a][row] = 1 when every node of the row along x (row = j + n1·k) has the same pair of
-/// masks along a, row_up/row_dn[a][row] (along x: every node but the two end ones, whose
-/// neighbours wrap or are closed). Such a row is swept as one flat run with constant weights:
-/// the same expression per value as node by node, so the same bits.
+/// masks along a (along x: every node but the two end ones, whose neighbours wrap or are
+/// closed). Such a row is swept as one flat run with its first such node's weights: the same
+/// expression per value as node by node, so the same bits.
 struct FilterLinks {
   std::array<std::vector<double>, 3> up, dn;
   std::array<std::vector<std::uint8_t>, 3> uniform;
-  std::array<std::vector<double>, 3> row_up, row_dn;
 };
 
 inline FilterLinks filter_links(const Grid& g) {
@@ -51,20 +50,15 @@ inline FilterLinks filter_links(const Grid& g) {
   const std::int64_t rows = n1 * n2;
   for (int axis = 0; axis < 3; ++axis) {
     l.uniform[axis].assign(std::size_t(rows), 0);
-    l.row_up[axis].assign(std::size_t(rows), 0.0);
-    l.row_dn[axis].assign(std::size_t(rows), 0.0);
-    if (g.n[axis] < 2) continue;
     const std::int64_t lo = axis == 0 ? 1 : 0, hi = axis == 0 ? n0 - 1 : n0;
+    if (g.n[axis] < 2 || hi <= lo) continue;
     for (std::int64_t row = 0; row < rows; ++row) {
-      if (hi <= lo) continue;
       const std::size_t first = std::size_t(row * n0 + lo);
       const double u0 = l.up[axis][first], d0 = l.dn[axis][first];
       bool same = true;
       for (std::int64_t i = row * n0 + lo; i < row * n0 + hi; ++i)
         same = same && l.up[axis][std::size_t(i)] == u0 && l.dn[axis][std::size_t(i)] == d0;
       l.uniform[axis][std::size_t(row)] = same;
-      l.row_up[axis][std::size_t(row)] = u0;
-      l.row_dn[axis][std::size_t(row)] = d0;
     }
   }
   return l;
@@ -102,8 +96,8 @@ inline void sweep_row(const Grid& g, const FilterLinks& l, int axis, std::int64_
     for (int q = 0; q < comps; ++q) o[q] = c[q] + a * (cu[q] - c[q]) + b * (cd[q] - c[q]);
   };
   const bool uniform = l.uniform[axis][std::size_t(row)];
-  const double ra = 0.25 * l.row_up[axis][std::size_t(row)];
-  const double rb = 0.25 * l.row_dn[axis][std::size_t(row)];
+  const std::int64_t first = base + (axis == 0 && n0 > 1 ? 1 : 0);  // the row's first such node
+  const double ra = 0.25 * mu[first], rb = 0.25 * md[first];
   const double* c = in + comps * base;
   double* o = out + comps * base;
   if (axis == 0) {
