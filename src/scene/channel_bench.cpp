@@ -271,6 +271,7 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
   // particle-steps: the first sub-step of each fluid step and declined windows count as busy).
   const double all_ps = double(dem_steps) * 0.5 * double(n0 + pm.solver().particles().size());
   const double free_share = all_ps > 0 ? (mr1.free - mr0.free) / all_ps : 0.0;
+  const double island_share = all_ps > 0 ? (mr1.island - mr0.island) / all_ps : 0.0;
 
   // Output of the full case at the paper decks' cadence, from one series row and one frame
   // written here (to a scratch folder): cost per simulated second, scaled to the slice.
@@ -320,12 +321,14 @@ void run_case(const Case& c, int threads, const BenchOptions& o) {
         "\"contacts_share\": {:.4f}, \"coupling_share\": {:.4f}, \"integration_share\": {:.4f}, "
         "\"analysis_share\": {:.4f}, \"output_share\": {:.4f}, \"other_share\": {:.4f}, "
         "\"frozen\": {}, \"dem_team\": \"{}\", \"multirate_free_fraction\": {:.4f}, "
-        "\"multirate_windows\": {}, \"multirate_early\": {}}}\n",
+        "\"multirate_windows\": {}, \"multirate_early\": {}, \"multirate_island_fraction\": "
+        "{:.4f}, \"multirate_island_rejects\": {}, \"multirate_island_excess\": {}}}\n",
         c.scene, c.state, n, n0, threads, d1.team, s.steps * interval, interval, s.n_sub, dem_steps,
         pm.solver().dt(), slice, wall, setup, us_step, rate, c.full_s, full, share(p.fluid),
         share(p.neighbors), share(p.contacts), share(p.coupling), share(p.integration),
         share(p.analysis), share(p.output), share(other), pm.solver().stats().frozen, team_policy(),
-        free_share, mr1.windows - mr0.windows, mr1.early - mr0.early);
+        free_share, mr1.windows - mr0.windows, mr1.early - mr0.early, island_share,
+        mr1.island_rejects - mr0.island_rejects, mr1.island_excess - mr0.island_excess);
   else
     fmt::print(
         "{:>9} {:>10} {:>6} {:>7} {:>8} {:>9.3g} {:>8.2f} {:>10.4g} {:>12.4g} {:>11} "

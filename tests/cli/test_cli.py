@@ -152,7 +152,9 @@ def bench_quick_prints_json_fields(out):
               "dem": ["n", "fraction", "threads", "particle_steps_per_s"],
               "channel": ["scene", "n", "threads", "sim_s_per_wall_s", "full_case_wall_s",
                           "fluid_share", "neighbors_share", "contacts_share", "coupling_share",
-                          "integration_share", "analysis_share", "output_share"]}
+                          "integration_share", "analysis_share", "output_share",
+                          "multirate_free_fraction", "multirate_island_fraction",
+                          "multirate_island_rejects", "multirate_island_excess"]}
     for what, need in fields.items():
         p = lbdem("bench", what, "--quick", "--json", expect=0)
         rows = [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
@@ -168,6 +170,9 @@ def bench_quick_prints_json_fields(out):
                 check(r["sim_s_per_wall_s"] > 0 and r["full_case_wall_s"] > 0, r)
                 shares = sum(v for k, v in r.items() if k.endswith("_share"))
                 check(abs(shares - 1) < 0.01, f"shares add up to {shares}: {r}")
+                fr = r["multirate_free_fraction"] + r["multirate_island_fraction"]
+                check(0 <= r["multirate_island_fraction"] and fr <= 1.0001,
+                      f"free and island particle-steps are shares of all: {r}")
         if what == "channel":
             check({r["scene"] for r in rows} == {"channel2d", "pipe3d"}, rows)
 
