@@ -20,7 +20,9 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   full length or to t_2D = T, with one non-adhesive reference per family and seed (γ = 0, no
   freeze wall, to t_2D = 90: past the filling time of the flux balance), J runs at a time; the
   2D findings 1–3 are judged from 95 % intervals over the seeds (tools/seed_stats.py) and
-  written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/);
+  written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/; each
+  completed run is archived first in docs/paper/seed_runs/, and the page is made from that
+  archive: commit it, and a later session on another machine adds its seeds to the same page);
 - --reuse: keep runs whose run.json says "completed" and continue interrupted ones from their
   checkpoints (in their own folders);  --report-only: run nothing;
 - --out-dir, --docs-dir: where the runs are and where the page and its figures go (the unit
@@ -39,6 +41,8 @@ lives here, the numbers come from the runs).
 """
 import argparse
 import csv
+import gzip
+import io
 import json
 import math
 import os
@@ -172,10 +176,17 @@ def run_many(lbdem, jobs, threads, reuse, runs):
 
 # ----------------------------------------------------------------------------- reading
 def read_csv(path):
+    """The columns of a CSV table (numbers as arrays), or of its gzipped copy PATH.gz (the run
+    archive's form); {} if neither exists."""
     if not path.exists():
-        return {}
-    with open(path) as f:
-        rows = list(csv.reader(row for row in f if not row.startswith("#")))
+        gz = path.with_name(path.name + ".gz")
+        if not gz.exists():
+            return {}
+        with gzip.open(gz, "rt") as f:
+            rows = list(csv.reader(row for row in f if not row.startswith("#")))
+    else:
+        with open(path) as f:
+            rows = list(csv.reader(row for row in f if not row.startswith("#")))
     if len(rows) < 1:
         return {}
     head = rows[0]
@@ -915,15 +926,77 @@ def flux_balance_count(lbdem, deck, sets):
     return math.nan
 
 
-class Ensemble:
-    """The seeds of one case: Run objects of out/<label>/<stem>/s<k>."""
+# The run archive: what the seed statistics read from each completed run of out/paper/seeds/
+# (its run.json and the columns of ARCHIVE_TABLES, every row as lbdem wrote it, gzipped), kept
+# under docs/paper/seed_runs/ in the same folders and committed. out/ does not outlive a machine;
+# the archive lets a campaign span sessions and machines, and the page is made from it alone.
+ARCHIVE_TABLES = {
+    "series.csv": (S_TIME, S_N, S_NTOT, S_FROZEN, S_WALL, S_INJ, S_DELAYS),
+    "aggregates.csv": (A_TIME, A_NTOT, A_WALL),
+    "crossings.csv": None,  # every column
+}
 
-    def __init__(self, d, stem):
+
+def archive_dir():
+    return DOCS / "paper" / "seed_runs"
+
+
+def archive_run(src, dst):
+    """Archive one completed run of `src` in `dst`; False if `dst` holds it already (the same
+    run.json)."""
+    rj = (src / "run.json").read_text()
+    if (dst / "run.json").exists() and (dst / "run.json").read_text() == rj:
+        return False
+    dst.mkdir(parents=True, exist_ok=True)
+    for name, keep in ARCHIVE_TABLES.items():
+        if not (src / name).exists():
+            continue
+        with open(src / name) as f:
+            rows = list(csv.reader(r for r in f if not r.startswith("#")))
+        if not rows:
+            continue
+        idx = (range(len(rows[0])) if keep is None
+               else [rows[0].index(c) for c in keep if c in rows[0]])
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        for r in rows:
+            w.writerow([r[i] for i in idx])
+        # mtime 0: the same run gives the same bytes
+        with open(dst / (name + ".gz"), "wb") as raw, \
+                gzip.GzipFile(fileobj=raw, mode="wb", mtime=0, filename="") as g:
+            g.write(buf.getvalue().encode())
+    (dst / "run.json").write_text(rj)  # last: a folder with its run.json is whole
+    return True
+
+
+def archive_runs(src_root, dst_root):
+    """Archive every completed run under `src_root` (mirrored under `dst_root`); how many were
+    new or changed."""
+    n = 0
+    for rj in sorted(src_root.rglob("run.json")) if src_root.exists() else []:
+        try:
+            status = json.loads(rj.read_text()).get("status")
+        except json.JSONDecodeError:
+            continue
+        if status == "completed":
+            n += archive_run(rj.parent, dst_root / rj.parent.relative_to(src_root))
+    return n
+
+
+class Ensemble:
+    """The seeds of one case: the completed runs of the archive folder `d` (<label>/<stem>/s<k>)
+    and the unfinished ones of the run tree's folder `live` (out/, if given)."""
+
+    def __init__(self, d, stem, live=None):
         self.stem = stem
-        found = [Run(p, stem) for p in sorted(d.glob("s*"), key=lambda p: int(p.name[1:]))
-                 if (p / "run.json").exists()]
-        self.runs = [r for r in found if r.status == "completed"]  # what the statistics use
-        self.unfinished = [r for r in found if r.status != "completed"]
+
+        def seeds(folder):
+            return [Run(p, stem) for p in sorted(folder.glob("s*"), key=lambda p: int(p.name[1:]))
+                    if (p / "run.json").exists()]
+        self.runs = [r for r in seeds(d) if r.status == "completed"]  # what the statistics use
+        done = {r.out.name for r in self.runs}
+        self.unfinished = [r for r in (seeds(live) if live is not None else [])
+                           if r.status != "completed" and r.out.name not in done]
 
     def values(self, f):
         return [f(r) for r in self.runs]
@@ -1051,14 +1124,17 @@ def seeds_figures(ens, refs, fill, flux, label, base):
 def seeds_report(cases, seeds, t2d, out, argv, lbdem):
     """docs/paper-seeds.md from out/seeds/: the 2D findings 1–3 from N seeds per case."""
     label = seed_label(t2d)
+    arch = archive_dir()
+    n_new = archive_runs(out, arch)
+    print(f"archived {n_new} run(s) in {arch}")
     base = out / label
-    ens = {s: Ensemble(base / s, s) for s in cases}
+    ens = {s: Ensemble(arch / label / s, s, base / s) for s in cases}
     refs, fill, flux = {}, {}, {}
     for fam in sorted({family(s) for s in cases}):
         deck = ROOT / "inputs/paper" / f"{fam}1.toml"
         fill[fam] = reference_fill_t2d(deck)
         flux[fam] = flux_balance_count(lbdem, deck, NO_ADHESION_NO_FREEZE)
-        e, per = seed_ref(out / "ref" / fam, fam + "1", fill[fam])
+        e, per = seed_ref(arch / "ref" / fam, fam + "1", fill[fam])
         if e.runs:
             m, h, n = ss.mean_ci([p[0] for p in per])
             refs[fam] = (m, h, e, per)
@@ -1067,8 +1143,10 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
     add = L.append
     length = "the paper's full length" if not t2d else f"t_2D = {t2d:g}"
     add("# The 2D findings from seed ensembles at the paper's stiffness\n")
-    add("Generated by `tools/paper_report.py` from the runs under `out/paper/seeds/` (do not edit "
-        "by hand). Command: `/usr/bin/python3 tools/paper_report.py " + " ".join(argv) + "`.\n")
+    add("Generated by `tools/paper_report.py` from the runs of `out/paper/seeds/` as archived in "
+        "`docs/paper/seed_runs/` (each completed run's run.json and the columns of its tables that "
+        "the statistics read; do not edit by hand). Command: `/usr/bin/python3 "
+        "tools/paper_report.py " + " ".join(argv) + "`.\n")
     add(SEEDS_INTRO.format(length=length, seeds=seeds, start=SEED_STAT_START,
                            margin=100 * MARGIN))
     add("## Runs\n")
@@ -1099,7 +1177,7 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
             f"{ss.pm(dm, dh, '.2g')} | {len(e.runs)} |")
     add("")
     add("\n".join(seeds_findings(ens, refs)))
-    for line in sensitivity_section(out):
+    for line in sensitivity_section(arch):
         add(line)
     add("## Figures\n")
     for cap, path in figs:
@@ -1333,7 +1411,7 @@ def sensitivity_runs(seeds, out):
 
 
 def sensitivity_section(out):
-    """The sensitivity tables, from out/sens/<variant>/<case>/s<k> (empty if not run)."""
+    """The sensitivity tables, from <archive>/sens/<variant>/<case>/s<k> (empty if not run)."""
     if not (out / "sens").exists():
         return []
     t = ["## The model's sensitivities (2D, Re = 0.75)\n", SENS_INTRO,

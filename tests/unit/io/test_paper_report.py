@@ -282,6 +282,40 @@ for flat in (False, True):
     m = [ln for ln in page.splitlines() if ln.startswith("| 2d_A |")]
     ref = float(m[0].split("|")[4].split("±")[0]) if m else math.nan
     check(abs(ref - 612.6) < 3, f"the steady reference count read after the filling: {ref}")
+    if not flat:
+        # The run archive: every completed run's run.json and tables under docs/paper/seed_runs/,
+        # and the page made again from the archive alone (out/ gone) is the same page.
+        arch = root / "docs" / "paper" / "seed_runs"
+        a1 = arch / "full" / "2d_A4" / "s1"
+        check((a1 / "run.json").is_file() and (a1 / "series.csv.gz").is_file()
+              and (a1 / "aggregates.csv.gz").is_file() and (a1 / "crossings.csv.gz").is_file(),
+              "a completed run is archived (run.json and its tables, gzipped)")
+        check((arch / "ref" / "2d_C" / "s3" / "aggregates.csv.gz").is_file(),
+              "the references are archived too")
+        orig = pr.read_csv(root / "out" / "seeds" / "full" / "2d_A4" / "s1" / "aggregates.csv")
+        back = pr.read_csv(a1 / "aggregates.csv")  # read through its .gz
+        check(np.array_equal(orig[pr.A_NTOT], back[pr.A_NTOT])
+              and np.array_equal(orig[pr.A_TIME], back[pr.A_TIME])
+              and set(back) == {pr.A_TIME, pr.A_NTOT, pr.A_WALL},
+              "the archive keeps every row of the columns the statistics read, and only those")
+        check(pr.archive_runs(root / "out" / "seeds", arch) == 0,
+              "archiving again adds nothing (the same run.json)")
+        # an interrupted run in out/ is counted, not archived
+        st = root / "out" / "seeds" / "full" / "2d_A1" / "s4"
+        st.mkdir(parents=True)
+        (st / "run.json").write_text(json.dumps({"status": "interrupted"}))
+        shutil.move(str(root / "out"), str(root / "out_gone"))
+        (root / "out" / "seeds" / "full" / "2d_A1").mkdir(parents=True)
+        shutil.move(str(root / "out_gone" / "seeds" / "full" / "2d_A1" / "s4"),
+                    str(root / "out" / "seeds" / "full" / "2d_A1" / "s4"))
+        rc = pr.main(["--seeds", "3", "--report-only", "--out-dir", str(root / "out"),
+                      "--docs-dir", str(root / "docs"), "--lbdem", lbdem])
+        again = (root / "docs" / "paper-seeds.md").read_text()
+        check(rc == 0 and not (arch / "full" / "2d_A1" / "s4").exists(),
+              "an interrupted run is not archived")
+        check("| 2D A.1 | 3 of 4 | " in again, "the interrupted run counts among the seeds started")
+        check(again.replace("| 2D A.1 | 3 of 4 | ", "| 2D A.1 | 3 of 3 | ") == page,
+              "the page from the archive alone is the page from the runs")
 
 # --reuse across sessions: a completed run is kept, an interrupted one with its checkpoint goes
 # on from it in its own folder, anything else starts again (a stand-in binary records its
