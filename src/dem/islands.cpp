@@ -253,10 +253,8 @@ void DemSolver::solve_islands(Real Ts, Real& maxd2) {
         const Real delta = P.r[i] + P.r[j] - dist;
         const contact::JkrConstants& jc = pc.jkr;
         const Real sr = contact::jkr_root_s(delta, jc, hist_[static_cast<std::size_t>(k)].a);
-        const Real s2 = sr * sr, s3 = s2 * sr;
         const Real Fe = jc.F_c * contact::jkr_force_ratio_s(sr);
-        const Real kn = jc.F_c * (24 * s3 * s2 - 12 * s2) /
-                        (jc.delta_c * contact::kCbrt6 * (8 * s3 - 4.0 / 3.0));
+        const Real kn = contact::jkr_stiffness_s(sr, jc);
         const Real eta = damp ? mat.alpha * std::sqrt(pc.m * 4.0 / 3.0 * mat.E * jc.a0) * sr : 0.0;
         const Real n3[3] = {nn.x, nn.y, nn.z};
         const Real geo = Fe / dist;

@@ -23,6 +23,7 @@
 #include <cmath>
 #include <limits>
 
+#include "lbdem/dem/contact/kernels/jkr.hpp"
 #include "lbdem/dem/dem_solver.hpp"
 #include "lbdem/dem/drag_kick.hpp"
 #include "team.hpp"
@@ -44,9 +45,12 @@ constexpr double kSkinShare = 0.05;
 /// A window with more busy particles than this share is tried again shorter (islands only).
 constexpr double kBusyShare = 0.1;
 /// An island member's net force (its contacts' sum included) at most this share of its
-/// contacts' pull-off force F_c: an aggregate in quasi-static balance with the flow (the drag on
-/// a member is ~10⁻³ F_c in the paper's cases), not one being pulled apart.
-constexpr double kIslandLoad = 0.05;
+/// contacts' pull-off force F_c: an aggregate in quasi-static balance with the flow, not one
+/// being pulled apart. Above kIslandLoadFree of F_c the band test also takes the displacement
+/// F/k the load makes (at φ = 15 the drag on a doublet's member is comparable with F_c and the
+/// members' net forces are 0.05–0.5 F_c; at φ = 15 000 ~10⁻³ F_c).
+constexpr double kIslandLoad = 0.5;
+constexpr double kIslandLoadFree = 0.05;
 }  // namespace
 
 void DemSolver::advance(long m) {
@@ -206,8 +210,8 @@ bool DemSolver::classify_window(Real T) {
           // part moves the overlap, the tangential one only to second order (|v T|²/dist). A
           // contact holds its partners against a slowly changing load (the drag differences),
           // so the load, not a terminal velocity, is what may change it: the member's net force
-          // must be far below the pull-off force (a load near pull-off is resolved at the
-          // contact step).
+          // must stay below half the pull-off force (a load near pull-off is resolved at the
+          // contact step), and above 5 % of it the overlap it moves counts in the band.
           const auto ii = static_cast<std::size_t>(nl_.pi[k]),
                      jj = static_cast<std::size_t>(nl_.pj[k]);
           const V3 dx = pair_vector(k);
@@ -218,8 +222,19 @@ bool DemSolver::classify_window(Real T) {
             const PairConst& pc = mono_ ? mono_c_ : pc_[static_cast<std::size_t>(k)];
             const Real delta = P.r[ii] + P.r[jj] - dist;
             const V3 F{P.fx[i], P.fy[i], two_d ? 0.0 : P.fz[i]};
-            return norm(F) <= kIslandLoad * pc.jkr.F_c &&
-                   delta - 2 * (nmove + move * move / dist) >= lo_overlap * pc.jkr.delta_c;
+            const Real Fn = norm(F);
+            if (!(Fn <= kIslandLoad * pc.jkr.F_c)) return false;
+            // The member's net force moves the contact's overlap by up to F/k (k = dF/dδ here,
+            // the spring that takes it up within a contact period), beside the motion.
+            Real shift = 0;
+            if (Fn > kIslandLoadFree * pc.jkr.F_c) {
+              const Real sr =
+                  contact::jkr_root_s(delta, pc.jkr, hist_[static_cast<std::size_t>(k)].a);
+              const Real kn = contact::jkr_stiffness_s(sr, pc.jkr);
+              if (!(kn > 0)) return false;
+              shift = Fn / kn;
+            }
+            return delta - 2 * (nmove + move * move / dist + shift) >= lo_overlap * pc.jkr.delta_c;
           }
           // Another candidate apart: its relative motion here (form_islands() asks for the
           // bounds when the two end in different islands).

@@ -80,6 +80,21 @@ TEST(JkrKernel, InversionRoundTrip) {
   EXPECT_LT(worst_a, 1e-12);
 }
 
+TEST(JkrKernel, StiffnessIsTheForcesSlope) {
+  // dF/dδ against a central difference of F(δ) along the stable branch (relative step 1e-6 of
+  // δ_c: truncation ~1e-12 relative, round-off ~1e-10), and zero where the branch turns (s³ = 1/2,
+  // the load-controlled pull-off at δ = -3^{-2/3} δ_c).
+  const auto c = jkr_constants(kR, kE, kGamma);
+  for (const Real r : {-0.45, -0.347, 0.0, 0.5, 1.0, 3.0}) {
+    const Real delta = r * c.delta_c, h = 1e-6 * c.delta_c;
+    const Real Fp = jkr_force(jkr_contact_radius(delta + h, c, 0), c);
+    const Real Fm = jkr_force(jkr_contact_radius(delta - h, c, 0), c);
+    const Real k = jkr_stiffness_s(jkr_root_s(delta, c, 0), c);
+    EXPECT_NEAR(k, (Fp - Fm) / (2 * h), 1e-7 * c.F_c / c.delta_c) << "δ/δ_c = " << r;
+  }
+  EXPECT_NEAR(jkr_stiffness_s(std::cbrt(0.5), c), 0.0, 1e-12 * c.F_c / c.delta_c);
+}
+
 TEST(JkrKernel, CycleEnergyAndStickingVelocity) {
   // ΔE = 0.9355 F_c δ_c, V_s = 1.368 sqrt(F_c δ_c/m*) (physics.md §4.3).
   const Real r = jkr_cycle_energy_ratio(std::cbrt(1.0 / 36.0));

@@ -82,6 +82,14 @@ inline Real jkr_root_s(Real delta, const JkrConstants& c, Real a_guess) {
   return jkr_s_from_D(D, s_guess);
 }
 
+/// Elastic JKR stiffness dF/dδ at s = (a/a0)^{1/2}: F_c(24s⁵ - 12s²)/(δ_c 6^{1/3}(8s³ - 4/3))
+/// (from F/F_c = 4s⁶ - 4s³ and δ/δ_c = 6^{1/3}(2s⁴ - 4s/3)); positive on the stable branch above
+/// s³ = 1/2.
+inline Real jkr_stiffness_s(Real s, const JkrConstants& c) {
+  const Real s2 = s * s, s3 = s2 * s;
+  return c.F_c * (24 * s3 * s2 - 12 * s2) / (c.delta_c * kCbrt6 * (8 * s3 - 4.0 / 3.0));
+}
+
 /// Contact radius a(δ) on the stable branch; requires δ ≥ -δ_c. a_guess ≤ 0: no warm start.
 inline Real jkr_contact_radius(Real delta, const JkrConstants& c, Real a_guess) {
   const Real s = jkr_root_s(delta, c, a_guess);
