@@ -175,19 +175,20 @@ def run_many(lbdem, jobs, threads, reuse, runs):
 
 
 # ----------------------------------------------------------------------------- reading
+def csv_rows(path):
+    """The rows of a CSV table without its comment lines, read from PATH or, failing that, from
+    its gzipped copy PATH.gz (the run archive's form); None if neither exists."""
+    gz = path.with_name(path.name + ".gz")
+    if not path.exists() and not gz.exists():
+        return None
+    with (open(path) if path.exists() else gzip.open(gz, "rt")) as f:
+        return list(csv.reader(row for row in f if not row.startswith("#")))
+
+
 def read_csv(path):
-    """The columns of a CSV table (numbers as arrays), or of its gzipped copy PATH.gz (the run
-    archive's form); {} if neither exists."""
-    if not path.exists():
-        gz = path.with_name(path.name + ".gz")
-        if not gz.exists():
-            return {}
-        with gzip.open(gz, "rt") as f:
-            rows = list(csv.reader(row for row in f if not row.startswith("#")))
-    else:
-        with open(path) as f:
-            rows = list(csv.reader(row for row in f if not row.startswith("#")))
-    if len(rows) < 1:
+    """The columns of a CSV table (numbers as arrays); {} if there is none (csv_rows)."""
+    rows = csv_rows(path)
+    if not rows:
         return {}
     head = rows[0]
     cols = {h: [] for h in head}
@@ -949,10 +950,7 @@ def archive_run(src, dst):
         return False
     dst.mkdir(parents=True, exist_ok=True)
     for name, keep in ARCHIVE_TABLES.items():
-        if not (src / name).exists():
-            continue
-        with open(src / name) as f:
-            rows = list(csv.reader(r for r in f if not r.startswith("#")))
+        rows = csv_rows(src / name)
         if not rows:
             continue
         idx = (range(len(rows[0])) if keep is None
