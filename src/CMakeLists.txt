@@ -1,11 +1,24 @@
 # One static library per folder; the binary links only the modules that are switched on.
+# The source revision of the build (core/build_id.hpp): rewritten at every build only when it
+# changed, so an unchanged checkout recompiles nothing.
+set(LBDEM_BUILD_ID_HEADER ${PROJECT_BINARY_DIR}/generated/lbdem_build_id.h)
+add_custom_target(lbdem_build_id ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${LBDEM_BUILD_ID_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/build_id.cmake
+  BYPRODUCTS ${LBDEM_BUILD_ID_HEADER}
+  COMMENT "source revision of the build"
+  VERBATIM)
+
 add_library(lbdem_core STATIC
   core/bandwidth.cpp
+  core/build_id.cpp
   core/stop.cpp
   scene/common_keys.cpp
   scene/deck.cpp
   scene/geometry.cpp)
 target_link_libraries(lbdem_core PUBLIC lbdem_options tomlplusplus::tomlplusplus)
+target_include_directories(lbdem_core PRIVATE ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(lbdem_core lbdem_build_id)
 
 add_subdirectory(io)
 

@@ -19,6 +19,7 @@
 #include <optional>
 #include <string_view>
 
+#include "lbdem/core/build_id.hpp"
 #include "lbdem/core/error.hpp"
 #include "lbdem/core/stop.hpp"
 #include "lbdem/scene/registry.hpp"
@@ -69,7 +70,8 @@ int main(int argc, char** argv) {
   std::optional<scene::SignalScope> signals;
   if (argc > 1 && std::string_view(argv[1]) == "run") signals.emplace();
   CLI::App app{"lbdem: lattice Boltzmann + DEM for particle-laden microflows"};
-  app.set_version_flag("--version", std::string("lbdem ") + LBDEM_VERSION);
+  app.set_version_flag("--version",
+                       std::string("lbdem ") + LBDEM_VERSION + " (build " + build_id() + ")");
   app.require_subcommand(1);
 
   std::string deck_path;

@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 
+#include "lbdem/core/build_id.hpp"
 #include "lbdem/core/error.hpp"
 #include "lbdem/core/stop.hpp"
 #include "lbdem/io/atomic_file.hpp"
@@ -250,11 +251,12 @@ void write_run_json(const std::filesystem::path& dir, const Deck& deck, const Re
       json_number(st.wall_s), st.step, scene.steps, st.start_step, json_number(scene.dt),
       json_number(st.cell_updates), json_number(mlups), st.threads);
   j += fmt::format(
-      "  \"versions\": {{\"lbdem\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": {}, "
+      "  \"versions\": {{\"lbdem\": {}, \"build\": {}, \"compiler\": {}, \"openmp\": {}, \"fmt\": "
+      "{}, "
       "\"vtk\": {}, \"tomlplusplus\": \"{}.{}.{}\", \"eigen\": \"{}.{}.{}\"}}\n",
-      json_quote(LBDEM_VERSION), json_quote(__VERSION__), _OPENMP, FMT_VERSION,
-      json_quote(vtkVersion::GetVTKVersion()), TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH,
-      EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION);
+      json_quote(LBDEM_VERSION), json_quote(build_id()), json_quote(__VERSION__), _OPENMP,
+      FMT_VERSION, json_quote(vtkVersion::GetVTKVersion()), TOML_LIB_MAJOR, TOML_LIB_MINOR,
+      TOML_LIB_PATCH, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION);
   j += "}\n";
   io::write_atomically(dir / "run.json", j);
   // What run.json says if a second SIGINT/SIGTERM ends the process during the run.

@@ -78,6 +78,18 @@ def run_writes_complete_output(out):
     check(j["status"] == "completed", j["status"])
     check(j["results"]["l2_error"] < 1e-8, f"l2_error {j['results']['l2_error']}")
     check(j["timings"]["steps"] > 0 and j["timings"]["wall_s"] > 0, j["timings"])
+    # the build names the source revision it was made from (git describe at build time)
+    build = j["versions"]["build"]
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
+                          text=True)
+    if head.returncode == 0:
+        rev = build.removesuffix("-dirty").rsplit("-g", 1)[-1]
+        check(len(rev) >= 12 and head.stdout.strip().startswith(rev),
+              f"run.json build {build!r} is not this checkout's HEAD {head.stdout.strip()}")
+    else:
+        check(build == "unknown", f"outside a git checkout the build is 'unknown', not {build!r}")
+    v = lbdem("--version", expect=0)
+    check(f"(build {build})" in v.stdout, f"--version should name the build {build}: {v.stdout}")
     pvd = (out / "run.pvd").read_text()
     check(pvd.count("<DataSet") == 3, pvd)
     header = (out / "series.csv").read_text().splitlines()[0]
