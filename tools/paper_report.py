@@ -45,8 +45,6 @@ import gzip
 import io
 import json
 import math
-import os
-import shutil
 import subprocess
 import sys
 import tomllib
@@ -1357,12 +1355,23 @@ far; docs/paper-comparison.md keeps the single-seed matrix at E*/100, made with 
 builds.
 """
 
-SENS_INTRO = """Each reading runs the quick 2D A decks at the paper's E* (t_2D = 15, crossings
-counted from t_2D = 6), changing one thing: the cohesion law (SJKR as LIGGGHTS has it, `gran
-cohesion sjkr`: F = k·A while overlapping, no pull-off hysteresis, with k mapped from the
-paper's φ so that its largest pull equals full JKR's F_c = 3πγR*, docs/dem.md), at φ = 15 and
-15 000. Mean ± 95 % interval over the seeds. (The injection's sampling and E* at φ = 15 and 150,
-the issue's other sensitivities, are not run yet.)
+SENS_INTRO = """Each reading changes one thing against the default reading of the same deck, at the
+same φ and seeds:
+
+- on the quick 2D A decks at the paper's E* (t_2D = 15, crossings of x/H = 6 counted from
+  t_2D = 6), against full JKR there: the cohesion law (SJKR as LIGGGHTS has it, `gran cohesion
+  sjkr`: F = k·A while overlapping, no pull-off hysteresis, with k mapped from the paper's φ so
+  that its largest pull equals full JKR's F_c = 3πγR*, docs/dem.md), and the injection's
+  cross-stream sampling (uniform over the section instead of ∝ u_x, which puts more of the
+  slow near-wall particles in);
+- on the full decks (the seed ensembles' length and window: crossings of x/H = 6 from t_2D = 10
+  to the end; the slowest particles, one radius from a wall, reach x/H = 6 at t_2D ≈ 51, so the
+  whole cross-section is seen over the last 56 % of the window), against the seed ensemble of
+  the same case above: E* = 6.5·10⁴ Pa (the paper's E*/100, the softening of the earlier
+  study) at φ = 15 and 150, where the sticking speed (it scales as E*^(-1/3)) is of the order
+  of the flow's approach speeds and stiffness can change what sticks.
+
+Mean ± 95 % interval over the seeds; a reading that is not run yet has no row.
 """
 
 REF_INTRO = """N̄_tot = N_tot/N_tot,ref needs the count of the same channel without adhesion, at its
@@ -1387,68 +1396,95 @@ the inlet slab; neither keeps feeding the channel, and a clog that seals the inl
 count flat (a steady state) once the particles downstream of it have left."""
 
 
-# The model's sensitivities (issue 18 item 5): variants of the quick 2D A decks at the paper's
-# E* (t_2D = 15, statistics from t_2D = 6), each against the default reading.
+# The model's sensitivities (issue 18 item 5): one change against the default reading of the
+# same deck. deck "quick": inputs/paper/quick at the paper's E* (t_2D = 15, statistics from
+# t_2D = 6), whose default is the "jkr" reading; deck "full": the full decks of inputs/paper/,
+# whose default is the seed ensemble of the same case (<archive>/full/<case>).
 PAPER_E = "particles.effective_modulus=6.5e6"
 SENSITIVITIES = [
-    ("jkr", "full JKR (the default)", [PAPER_E], "14"),
+    # key, label, --set values, the φ digits of the 2D A cases, deck
+    ("jkr", "full JKR (the default)", [PAPER_E], "14", "quick"),
     ("sjkr", "SJKR, LIGGGHTS's cohesion (k of the same largest pull)",
-     [PAPER_E, 'particles.contact.normal="sjkr"'], "14"),
+     [PAPER_E, 'particles.contact.normal="sjkr"'], "14", "quick"),
+    ("uniform", "uniform injection (cross-stream positions uniform, not ∝ u_x)",
+     [PAPER_E, 'particles.inject.sampling="uniform"'], "14", "quick"),
+    ("soft", "E*/100 = 6.5·10⁴ Pa (full length)", ["particles.effective_modulus=6.5e4"], "12",
+     "full"),
 ]
+SENS_DEFAULT = {"quick": ("jkr", "full JKR (the default)"),
+                "full": (None, "the paper's E* (the seed ensemble, full length)")}
+
+
+def sens_deck(deck, k):
+    return ROOT / "inputs/paper" / ("quick" if deck == "quick" else "") / f"2d_A{k}.toml"
 
 
 def sensitivity_runs(seeds, out):
+    """(deck, out, sets) of every sensitivity run for seeds 1..N: the full-length ones first,
+    then SJKR (the slowest quick ones), then the rest."""
     runs = []
-    for key, _, sets, phis in SENSITIVITIES:
+    for key, _, sets, phis, deck in SENSITIVITIES:
         for k in phis:
             for j in range(1, seeds + 1):
-                runs.append((ROOT / "inputs/paper/quick" / f"2d_A{k}.toml",
-                             out / "sens" / key / f"2d_A{k}" / f"s{j}",
+                runs.append((sens_deck(deck, k), out / "sens" / key / f"2d_A{k}" / f"s{j}",
                              sets + [f"simulation.seed={j}", "output.vtk=false"]))
-    return sorted(runs, key=lambda r: 0 if "sjkr" in str(r[1]) else 1)
+    order = {key: (0 if deck == "full" else 1 if key == "sjkr" else 2)
+             for key, _, _, _, deck in SENSITIVITIES}
+    return sorted(runs, key=lambda r: order[r[1].parent.parent.name])
 
 
 def sensitivity_section(out):
-    """The sensitivity tables, from <archive>/sens/<variant>/<case>/s<k> (empty if not run)."""
+    """The sensitivity tables, from <archive>/sens/<variant>/<case>/s<k> and, for the full-length
+    readings' default, the seed ensembles <archive>/full/<case> (empty if none was run)."""
     if not (out / "sens").exists():
         return []
     t = ["## The model's sensitivities (2D, Re = 0.75)\n", SENS_INTRO,
-         "| reading | case | seeds | mean size (aggr.) | mean size (part.) | % aggregates ≥ 2 | "
-         "frozen (end) | wall-attached (end) | wall s per run (median) |",
-         "|---|---|---|---|---|---|---|---|---|"]
-    verdicts = []
-    ens = {}
-    for key, label, _, phis in SENSITIVITIES:
+         "| reading | deck | case | seeds | mean size (aggr.) | mean size (part.) | "
+         "% aggregates ≥ 2 | frozen (end) | wall-attached (end) | wall s per run (median) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    cc_ = lambda r, f: (crossing_classes(r) or {f: math.nan})[f]  # noqa: E731
+    mean = lambda r: cc_(r, "mean_num")  # noqa: E731
+    ens, labels = {}, {}
+
+    def row(key, label, deck, k, folder):
+        e = Ensemble(folder, f"2d_A{k}")
+        if not e.runs or (key, k) in ens:
+            return
+        ens[(key, k)], labels[key] = e, label
+        walls = sorted(r.wall for r in e.runs)
+        t.append(f"| {label} | {deck} | {case_label(f'2d_A{k}')} (φ = {PHI[k]}) | {len(e.runs)} | "
+                 f"{ss.pm(*e.ci(lambda r: cc_(r, 'mean_num'))[:2])} | "
+                 f"{ss.pm(*e.ci(lambda r: cc_(r, 'mean_part'))[:2])} | "
+                 f"{ss.pm(*e.ci(lambda r: 100 - cc_(r, 'num')['1'] if crossing_classes(r) else math.nan)[:2])} | "
+                 f"{ss.pm(*e.ci(lambda r: r.frozen_end())[:2])} | "
+                 f"{ss.pm(*e.ci(lambda r: r.wall_particles_end())[:2])} | "
+                 f"{fmtv(walls[len(walls) // 2], '.0f')} |")
+
+    for key, label, _, phis, deck in SENSITIVITIES:
+        base, base_label = SENS_DEFAULT[deck]
         for k in phis:
-            e = Ensemble(out / "sens" / key / f"2d_A{k}", f"2d_A{k}")
-            if not e.runs:
-                continue
-            ens[(key, k)] = e
-            cc_ = lambda r, f: (crossing_classes(r) or {f: math.nan})[f]  # noqa: E731
-            walls = sorted(r.wall for r in e.runs)
-            t.append(f"| {label} | {case_label(f'2d_A{k}')} (φ = {PHI[k]}) | {len(e.runs)} | "
-                     f"{ss.pm(*e.ci(lambda r: cc_(r, 'mean_num'))[:2])} | "
-                     f"{ss.pm(*e.ci(lambda r: cc_(r, 'mean_part'))[:2])} | "
-                     f"{ss.pm(*e.ci(lambda r: 100 - cc_(r, 'num')['1'] if crossing_classes(r) else math.nan)[:2])} | "
-                     f"{ss.pm(*e.ci(lambda r: r.frozen_end())[:2])} | "
-                     f"{ss.pm(*e.ci(lambda r: r.wall_particles_end())[:2])} | "
-                     f"{fmtv(walls[len(walls) // 2], '.0f')} |")
+            if base is None and (out / "sens" / key / f"2d_A{k}").exists():
+                row(("full", deck), base_label, deck, k, out / "full" / f"2d_A{k}")
+            row(key, label, deck, k, out / "sens" / key / f"2d_A{k}")
     t.append("")
-    mean = lambda r: (crossing_classes(r) or {"mean_num": math.nan})["mean_num"]  # noqa: E731
-    for key, label, _, phis in SENSITIVITIES:
-        if (key, phis[0]) in ens and (key, phis[-1]) in ens and len(phis) > 1:
+    verdicts = []
+    for key, label, _, phis, deck in SENSITIVITIES:
+        if len(phis) > 1 and (key, phis[0]) in ens and (key, phis[-1]) in ens:
             d, lo, hi = ss.diff_ci(ens[(key, phis[0])].values(mean), ens[(key, phis[-1])].values(mean))
             base = ss.mean_sd(ens[(key, phis[0])].values(mean))[0]
             v = ss.increase_verdict(lo, hi, MARGIN * abs(base))
             verdicts.append(f"- {label}: the mean size (number-weighted) from φ = {PHI[phis[0]]} to "
                             f"{PHI[phis[-1]]} changes by {fmtv(d)} [{fmtv(lo)}, {fmtv(hi)}]: "
                             f"grows with φ **{v}**.")
-    for key in [x[0] for x in SENSITIVITIES[1:]]:
-        for k in "1234":
-            if (key, k) in ens and ("jkr", k) in ens:
-                d, lo, hi = ss.diff_ci(ens[("jkr", k)].values(mean), ens[(key, k)].values(mean))
-                label = [x[1] for x in SENSITIVITIES if x[0] == key][0]
-                verdicts.append(f"- {label} against full JKR at φ = {PHI[k]}: mean size "
+    for key, label, _, phis, deck in SENSITIVITIES:
+        base, base_label = SENS_DEFAULT[deck]
+        base = base or ("full", deck)
+        if key == base:
+            continue
+        for k in phis:
+            if (key, k) in ens and (base, k) in ens:
+                d, lo, hi = ss.diff_ci(ens[(base, k)].values(mean), ens[(key, k)].values(mean))
+                verdicts.append(f"- {label} against {base_label} at φ = {PHI[k]}: mean size "
                                 f"{fmtv(d, '+.3g')} [{fmtv(lo, '+.3g')}, {fmtv(hi, '+.3g')}].")
     t += ["Readings (95 % Welch intervals over the seeds):\n"] + verdicts + [""]
     return t
@@ -1477,8 +1513,9 @@ def main(argv=None):
     ap.add_argument("--seeds-t2d", type=float, default=0.0,
                     help="with --seeds: end the runs at this t_2D instead of the full length")
     ap.add_argument("--sensitivity", type=int, default=0,
-                    help="with --seeds: also run the model's sensitivities (the cohesion law, the "
-                    "injection's sampling, E*) on the quick 2D A decks for this many seeds")
+                    help="with --seeds: also run the model's sensitivities (the cohesion law and the "
+                    "injection's sampling on the quick 2D A decks, E*/100 on the full ones) for "
+                    "this many seeds")
     ap.add_argument("--jobs", type=int, default=1,
                     help="runs at once (each with --threads threads)")
     argv = sys.argv[1:] if argv is None else list(argv)

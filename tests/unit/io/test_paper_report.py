@@ -16,6 +16,7 @@ usage: test_paper_report.py TOOLS_DIR WORK_DIR [LBDEM]"""
 
 import json
 import math
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -253,6 +254,16 @@ def seed_tree(root, flat):
     for fam in ("2d_A", "2d_C"):
         for k in (1, 2, 3):
             synthetic_seed_run(root / "seeds" / "ref" / fam / f"s{k}", fam + "1", k, 0, 0, ref=True)
+    if not flat:
+        # the sensitivities: SJKR aggregates more than full JKR (q + 0.1), uniform injection
+        # as full JKR, the soft full-length reading of A.1 less than its seed ensemble
+        for key, dq, stems in (("jkr", 0, "14"), ("sjkr", 0.1, "14"), ("uniform", 0, "14"),
+                               ("soft", -0.1, "1")):
+            for k in stems:
+                for j in (1, 2, 3):
+                    q = 0.3 + 0.004 * j + 0.2 * "14".index(k) + dq
+                    synthetic_seed_run(root / "seeds" / "sens" / key / f"2d_A{k}" / f"s{j}",
+                                       f"2d_A{k}", j, q, frozen=5 + j)
 
 
 lbdem = sys.argv[3] if len(sys.argv) > 3 else "lbdem-not-given"
@@ -277,6 +288,33 @@ for flat in (False, True):
         check('still rises at the end" (the slope' in page and "): **does not hold**." in page,
               "C.4's falling N̄_tot after the seal is not 'still rising'")
         check("| 2D C.4 | " in page and "3 of 3 | " in page, "C.4's clogged and sealed seeds counted")
+    if not flat:
+        sens = page[page.index("## The model's sensitivities"):page.index("## Figures")]
+        for want in ("| full JKR (the default) | quick | 2D A.1 (φ = 15) | 3 |",
+                     "| SJKR, LIGGGHTS's cohesion (k of the same largest pull) | quick | 2D A.4 "
+                     "(φ = 15000) | 3 |", "| uniform injection (cross-stream positions uniform, "
+                     "not ∝ u_x) | quick | 2D A.1 (φ = 15) | 3 |",
+                     "| the paper's E* (the seed ensemble, full length) | full | 2D A.1 (φ = 15) | 3 |",
+                     "| E*/100 = 6.5·10⁴ Pa (full length) | full | 2D A.1 (φ = 15) | 3 |"):
+            check(want in sens, f"the sensitivity table has the row {want!r}")
+        check("| 2D A.2 (φ = 150)" not in sens, "a reading not run has no row")
+
+        def contrast(label):
+            ln = [x for x in sens.splitlines() if x.startswith(f"- {label} at φ = 15:")]
+            if not ln:
+                return math.nan, math.nan, math.nan
+            d, lo, hi = re.match(r".*mean size (\S+) \[(\S+), (\S+)\]", ln[0]).groups()
+            return float(d), float(lo), float(hi)
+        d, lo, hi = contrast("SJKR, LIGGGHTS's cohesion (k of the same largest pull) against "
+                             "full JKR (the default)")
+        check(lo > 0 and lo < d < hi, f"SJKR against JKR: an increase whose interval excludes 0 "
+              f"({d} [{lo}, {hi}])")
+        d, lo, hi = contrast("uniform injection (cross-stream positions uniform, not ∝ u_x) "
+                             "against full JKR (the default)")
+        check(lo < 0 < hi, f"uniform against flux injection alike: 0 in [{lo}, {hi}]")
+        d, lo, hi = contrast("E*/100 = 6.5·10⁴ Pa (full length) against the paper's E* (the "
+                             "seed ensemble, full length)")
+        check(hi < 0, f"the soft reading against the seed ensemble: a decrease ({d} [{lo}, {hi}])")
     if lbdem != "lbdem-not-given":
         check("| 2d_A | 612.6 |" in page, "the flux balance of lbdem check beside the reference")
     m = [ln for ln in page.splitlines() if ln.startswith("| 2d_A |")]
