@@ -9,7 +9,9 @@ the paper's findings, one by one, and the stiffness-against-cost table.
     /usr/bin/python3 tools/paper_report.py --seeds 5 --jobs 2 --threads 1 [--full CASES]
 
 - the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
-  reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref;
+  reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref,
+  and (finding 5 like for like) 3D A.4 with the two-way deck's adhesive wall and D.1 with the
+  one-way deck's freeze wall (quick_walls/);
 - --full NAMES: the full decks of inputs/paper/ (paper stiffness, full length);
 - --full-quick NAMES: the quick decks run for the paper's full physical time (what the issue
   asks for where a full case does not fit in a session);
@@ -532,7 +534,7 @@ def write_report(sets, refs, stiff, figs, args):
         "count φV/V_p is 637 in 2D and 9375 in 3D (physics.md §1.4).\n")
     add("## Findings, one by one\n")
     add(READING)
-    for text in findings(q, refs):
+    for text in findings(q, refs, sets.get("quick_walls", {})):
         add(text)
     fq = sets.get("full_quick", {})
     if fq:
@@ -623,7 +625,52 @@ STAT_START = {2: 6.0, 3: 2.0}  # the quick decks' [analysis] start, in t_2D and 
 REF_START = {2: 10.0, 3: 2.0}  # the reference's steady count: after the filling (Fig. 7)
 
 
-def findings(q, refs):
+# Finding 5 like for like (issue 18 item 4): the one-way deck (freeze wall) also with the
+# two-way deck's adhesive wall, and the two-way deck (adhesive wall) also with the freeze wall.
+WALL_SWAPS = {"3d_A4_adhesive": ["particles.walls.freeze=false"],
+              "3d_D1_freeze": ["particles.walls.freeze=true"]}
+
+
+def finding5(q, qw):
+    """Finding 5 (two-way coupling delays deposition) as the decks have it and like for like:
+    one-way 3D A.4 against two-way D.1 with both walls freezing and with both adhesive (the
+    decks' pair compares a freeze wall with an adhesive one, which builds the answer in)."""
+    t = ["### 5. Two-way coupling delays deposition (paper: Figs. 12–13)\n",
+         "The decks' pair compares the one-way freeze wall (every particle that touches it stays) "
+         "with the two-way adhesive wall (JKR: a particle can leave it again), which builds a "
+         "difference in; the like-for-like pairs run each deck with the other's wall model too "
+         "(`quick_walls/`, one seed each, so no interval: a difference of a few particles is "
+         "within one run's scatter).\n",
+         "| walls | one-way A.4: wall-attached (end) | two-way D.1: wall-attached (end) | "
+         "first deposit t_3D, one-way | two-way | two-way fewer |", "|---|---|---|---|---|---|"]
+    pairs = [("as the decks: one-way freeze, two-way adhesive", q.get("3d_A4"), q.get("3d_D1"),
+              False),
+             ("both freeze", q.get("3d_A4"), qw.get("3d_D1_freeze"), True),
+             ("both adhesive", qw.get("3d_A4_adhesive"), q.get("3d_D1"), True)]
+    like = []
+    for label, a, d, fair in pairs:
+        if not (a and d):
+            continue
+        wa, wd = a.wall_particles_end(), d.wall_particles_end()
+        fewer = None if math.isnan(wa) or math.isnan(wd) else bool(wd < wa)
+        if fair and fewer is not None:
+            like.append(fewer)
+        t.append(f"| {label} | {fmtv(wa, '.0f')} | {fmtv(wd, '.0f')} | "
+                 f"{fmtv(a.first_deposit_time())} | {fmtv(d.first_deposit_time())} | "
+                 f"{'—' if fewer is None else 'yes' if fewer else 'no'} |")
+    if len(like) == 2:
+        ok = True if all(like) else False if not any(like) else None
+        why = ("two-way has fewer wall-attached particles with either wall model" if ok else
+               "two-way has as many or more with either wall model" if ok is False else
+               "the two wall models disagree")
+    else:
+        ok, why = None, "the like-for-like runs are missing"
+    v = "**cannot tell**" if len(like) == 2 and ok is None else verdict(ok)
+    t.append(f"\nVerdict, like for like ({why}): {v}.\n")
+    return "\n".join(t)
+
+
+def findings(q, refs, qw=None):
     out = []
 
     def nbar(stem):
@@ -721,20 +768,7 @@ def findings(q, refs):
     out.append("\n".join(t))
 
     # 5. two-way coupling delays deposition
-    t = ["### 5. Two-way coupling delays deposition (paper: Figs. 12–13)\n"]
-    a, d = q.get("3d_A4"), q.get("3d_D1")
-    ok = None
-    if a and d:
-        wa, wd = a.wall_particles_end(), d.wall_particles_end()
-        fa, fd = a.first_deposit_time(), d.first_deposit_time()
-        t.append(f"Wall-attached particles at the end: one-way A.4 {fmtv(wa, '.0f')}, two-way D.1 "
-                 f"{fmtv(wd, '.0f')}; first deposit at t_3D = {fmtv(fa)} (one-way) and {fmtv(fd)} "
-                 "(two-way). The one-way runs freeze every particle that touches the wall; the "
-                 "two-way runs use the adhesive wall, so particles can leave it again.\n")
-        if not (math.isnan(wa) or math.isnan(wd)):
-            ok = bool(wd < wa)
-    t.append(f"Verdict: {verdict(ok)}.\n")
-    out.append("\n".join(t))
+    out.append(finding5(q, qw or {}))
 
     # 6. Δp/Δp0 rises, then fluctuates
     t = ["### 6. Δp/Δp0 rises, then fluctuates (paper: Fig. 16)\n"]
@@ -1544,6 +1578,11 @@ def main(argv=None):
                                       if fam.endswith(("D1", "D2")) else [])
             run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, ref_sets,
                      a.threads, a.reuse)
+        # finding 5 like for like: each side of the pair with the other's wall model too
+        for stem, sets_ in WALL_SWAPS.items():
+            if stem.split("_", 1)[0] in names:
+                run_case(a.lbdem, quick_dir / f"{stem.split('_', 1)[0]}.toml",
+                         OUT / "quick_walls" / stem, sets_, a.threads, a.reuse)
         for stem in [s for s in a.full.split(",") if s]:
             run_case(a.lbdem, ROOT / "inputs/paper" / f"{stem}.toml", OUT / "full" / stem, [],
                      a.threads, a.reuse)
@@ -1563,10 +1602,12 @@ def main(argv=None):
                           f"analysis.start={a.stiffness_t2d / 3 * H / U['A']:.6g}"],
                          a.threads, a.reuse)
     sets = {}
-    for sname in ("quick", "full", "full_quick"):
+    for sname in ("quick", "full", "full_quick", "quick_walls"):
         d = OUT / sname
         if d.exists():
-            sets[sname] = {p.name: Run(p, p.name) for p in sorted(d.iterdir()) if p.is_dir()}
+            # (quick_walls/<stem>_<wall model>: the run is its deck's case)
+            sets[sname] = {p.name: Run(p, "_".join(p.name.split("_")[:2]))
+                           for p in sorted(d.iterdir()) if p.is_dir()}
     refs = {}
     for d in (OUT / "quick_ref").glob("*") if (OUT / "quick_ref").exists() else []:
         r = Run(d, d.name + ("1" if not d.name.endswith(("D1", "D2")) else ""))

@@ -118,6 +118,11 @@ for stem in stems:
 for fam in sorted({pr.family(s) for s in stems}):
     stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
     synthetic_run(out / "quick_ref" / fam, stem, 15.0 if fam.startswith("2d") else 4.0, k=0.5)
+# finding 5 like for like: with the other deck's wall model, two-way has more wall-attached
+# particles (D.1 with the freeze wall, k = 6; A.4 with the adhesive one, k = 3), although the
+# decks' own pair (A.4 k = 5 freezing, D.1 k = 4 adhesive) has fewer
+synthetic_run(out / "quick_walls" / "3d_D1_freeze", "3d_D1", 4.0, k=6.0)
+synthetic_run(out / "quick_walls" / "3d_A4_adhesive", "3d_A4", 4.0, k=3.0)
 synthetic_run(out / "full_quick" / "2d_A4", "2d_A4", 116.0, k=4.0, status="interrupted")
 synthetic_run(out / "full_quick" / "2d_C4", "2d_C4", 235.0, k=5.0)
 for i, E in enumerate(("6.5e6", "6.5e5", "6.5e4", "1e9")):
@@ -138,6 +143,15 @@ for name in expected:
 page = (docs / "paper-comparison.md").read_text() if (docs / "paper-comparison.md").exists() else ""
 for name in expected:
     check(f"paper/{name}" in page, f"the page shows {name}")
+f5 = page[page.index("### 5. Two-way"):page.index("### 6.")] if "### 5. Two-way" in page else ""
+rows5 = {ln.split("|")[1].strip(): ln.split("|")[-2].strip() for ln in f5.splitlines()
+         if ln.startswith("| ") and not ln.startswith("| walls")}
+check(rows5.get("as the decks: one-way freeze, two-way adhesive") == "yes"
+      and rows5.get("both freeze") == "no" and rows5.get("both adhesive") == "no",
+      f"finding 5: the decks' pair and both like-for-like pairs read as built: {rows5}")
+check("Verdict, like for like (two-way has as many or more with either wall model): "
+      "**does not hold**" in f5, f"finding 5's verdict comes from the like-for-like pairs:\n{f5}")
+check("| quick_walls | 3d_D1_freeze | completed |" in page, "the like-for-like runs are listed")
 check("**not measured**" not in page,
       "every verdict of the page measured (a column lookup that finds nothing says 'not measured')")
 
