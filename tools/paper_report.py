@@ -10,8 +10,10 @@ the paper's findings, one by one, and the stiffness-against-cost table.
 
 - the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
   reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref,
-  and (finding 5 like for like) 3D A.4 with the two-way deck's adhesive wall and D.1 with the
-  one-way deck's freeze wall (quick_walls/);
+  the steady references of the one-way families (steady_ref/: γ = 0, no freeze wall, to
+  t_2D = 90 or t_3D = 70, past the flux balance's filling time), and (finding 5 like for
+  like) 3D A.4 with the two-way deck's adhesive wall and D.1 with the one-way deck's freeze
+  wall (quick_walls/);
 - --full NAMES: the full decks of inputs/paper/ (paper stiffness, full length);
 - --full-quick NAMES: the quick decks run for the paper's full physical time (what the issue
   asks for where a full case does not fit in a session);
@@ -507,7 +509,50 @@ def monotone_fraction(values):
     return sum(b > a for a, b in pairs) / len(pairs) if pairs else math.nan
 
 
-def write_report(sets, refs, stiff, figs, args):
+QUICK_REF_INTRO = """N̄_tot = N_tot/N_tot,ref. The normaliser is the family's steady count without adhesion
+where that run exists (`steady_ref/`: the family's φ = 15 deck with γ = 0 and no freeze wall, to
+t_2D = 90 or t_3D = 70, its mean after the filling time the flux balance gives, beside
+`lbdem check`'s flux-balance count); otherwise the quick reference (`quick_ref/`: γ = 0, the
+freeze wall kept, the quick length), whose mean after t_2D = 10 or t_3D = 2 is taken while the
+channel still fills, so it is not a steady value and the table says so. The ideal count φV/V_p
+is 637 in 2D and 9375 in 3D (physics.md §1.4).
+"""
+
+
+def quick_references(out, lbdem):
+    """The quick page's normalisers: {family: N_tot,ref} and the rows of its table. A steady
+    reference (steady_ref/<family>, completed past its filling time) wins over the quick one."""
+    refs, rows = {}, []
+    fams = set()
+    for sub in ("quick_ref", "steady_ref"):
+        if (out / sub).exists():
+            fams |= {d.name for d in (out / sub).iterdir() if d.is_dir()}
+    for fam in sorted(fams):
+        stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
+        deck = ROOT / "inputs/paper/quick" / f"{stem}.toml"
+        fill = reference_fill(deck)
+        sd = out / "steady_ref" / fam
+        mean, drift = math.nan, math.nan
+        if (sd / "run.json").exists():
+            r = Run(sd, stem)
+            if r.status == "completed":
+                mean, drift = steady_count(r, fill)
+        flux = flux_balance_count(lbdem, deck, NO_ADHESION_NO_FREEZE + (
+            ["particles.contact.rolling=none"] if fam.endswith(("D1", "D2")) else []))
+        if not math.isnan(mean):
+            refs[fam] = mean
+            rows.append([fam, fmtv(mean, ".1f"), "steady_ref: no freeze wall, after the filling",
+                         fmtv(flux, ".1f"), fmtv(fill, ".1f"), fmtv(drift, ".2g")])
+        elif (out / "quick_ref" / fam).exists():
+            r = Run(out / "quick_ref" / fam, stem)
+            refs[fam] = r.mean_ntot(REF_START[r.dim])
+            rows.append([fam, fmtv(refs[fam], ".1f"),
+                         f"quick_ref: mean after t = {REF_START[r.dim]:g}, still filling (not steady)",
+                         fmtv(flux, ".1f"), fmtv(fill, ".1f"), "—"])
+    return refs, rows
+
+
+def write_report(sets, refs, stiff, figs, args, ref_rows=()):
     q = sets.get("quick", {})
     L = []
     add = L.append
@@ -529,9 +574,13 @@ def write_report(sets, refs, stiff, figs, args):
                 f"{fmtv(float(n[-1]) if len(n) else math.nan, '.0f')} | {fmtv(r.frozen_end(), '.0f')} | "
                 f"{fmtv(r.mean_crossing_size())} | {fmtv(r.large_fraction())} |")
     add("")
-    add("Non-adhesive reference counts N_tot,ref (mean over t_2D ≥ 10, after the filling): "
-        + ", ".join(f"{k} = {fmtv(v, '.1f')}" for k, v in sorted(refs.items())) + ". The ideal "
-        "count φV/V_p is 637 in 2D and 9375 in 3D (physics.md §1.4).\n")
+    add(QUICK_REF_INTRO)
+    add("| family | N_tot,ref (the normaliser) | from | flux balance (`lbdem check`) | "
+        "filled from t_2D / t_3D | relative drift over the window |")
+    add("|---|---|---|---|---|---|")
+    for row in ref_rows:
+        add("| " + " | ".join(row) + " |")
+    add("")
     add("## Findings, one by one\n")
     add(READING)
     for text in findings(q, refs, sets.get("quick_walls", {})):
@@ -867,6 +916,15 @@ ASSUMPTIONS = """## Assumptions (every deck states them in its header; physics.m
 # ----------------------------------------------------------------------------- seed ensembles
 SEED_CASES = "2d_A1,2d_A4,2d_C1,2d_C4"
 REF_T2D = 90.0  # the references' length: the filling time (68) and a steady window after it
+REF_T3D = 70.0  # 3D: the pipe's filling time (51) and a steady window after it
+
+
+def steady_ref_sets(fam):
+    """--set values of a family's steady reference: no adhesion, no freeze wall, to t_2D =
+    REF_T2D or t_3D = REF_T3D."""
+    two_d = fam.startswith("2d")
+    end = (REF_T2D * H if two_d else REF_T3D * TWO_R) / U[fam.split("_")[1][0]]
+    return NO_ADHESION_NO_FREEZE + ["output.vtk=false", f"simulation.end_time={end:.6g}"]
 
 
 def read_deck(deck):
@@ -883,7 +941,7 @@ def seed_runs(cases, seeds, t2d, out):
     `cases` (the full decks of inputs/paper/: the paper's stiffness) for seeds 1..N, ended at
     t_2D = t2d if given, and one non-adhesive reference per family and seed (the family's φ = 15
     deck, γ = 0, no freeze wall) to t_2D = REF_T2D, past the filling time the flux balance
-    gives (reference_fill_t2d: 68 for the paper's channel)."""
+    gives (reference_fill: 68 for the paper's channel)."""
     runs, refs = [], []
     for stem in cases:
         deck = ROOT / "inputs/paper" / f"{stem}.toml"
@@ -939,20 +997,42 @@ def crossing_classes(r, plane_index=-1):
     return out
 
 
-def reference_fill_t2d(deck):
-    """t_2D by which the non-adhesive channel holds its steady count (flux balance): the slowest
-    injected particles, centres one radius from a wall, move at u = 6U η(1 − η), η = r/H, and
-    need (L/H)/(6 η (1 − η)) to cross the channel."""
+def reference_fill(deck):
+    """t_2D (channel) or t_3D (pipe) by which the non-adhesive channel holds its steady count
+    (flux balance): the slowest injected particles, centres one radius r from the wall, need
+    the length over their speed to cross. Channel: u = 6U η(1 − η), η = r/H, so
+    (L/H)/(6η(1 − η)); pipe: u = 2U(1 − (1 − η)²), η = r/R, so (L/2R)/(2(1 − (1 − η)²))."""
     t = read_deck(deck)
-    L, Hh, d = t["geometry"]["length"], t["geometry"]["height"], t["particles"]["diameter"]
-    eta = d / 2 / Hh
-    return (L / Hh) / (6 * eta * (1 - eta))
+    g, r = t["geometry"], t["particles"]["diameter"] / 2
+    if g.get("shape", "channel") == "pipe":
+        R = g["radius"]
+        eta = r / R
+        return (g["length"] / (2 * R)) / (2 * (1 - (1 - eta) ** 2))
+    eta = r / g["height"]
+    return (g["length"] / g["height"]) / (6 * eta * (1 - eta))
+
+
+def steady_count(r, t_fill):
+    """A reference run's steady count: (mean N_tot over t ≥ t_fill (t_2D or t_3D), the relative
+    drift over that window from a straight-line fit: slope × window / mean); NaN without at
+    least four samples there."""
+    t, n = r.ntot()
+    td = r.t_dimless(t) if len(t) else t
+    m = td >= t_fill
+    if m.sum() < 4:
+        return math.nan, math.nan
+    mean = float(n[m].mean())
+    slope = np.polyfit(td[m], n[m], 1)[0]
+    return mean, float(slope * (td[m][-1] - td[m][0]) / mean)
 
 
 def flux_balance_count(lbdem, deck, sets):
     """The steady count `lbdem check` predicts by flux balance (one place: the C++)."""
     cmd = [str(lbdem), "check", str(deck)] + [x for kv in sets for x in ("--set", kv)]
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError:  # no binary (a report made elsewhere): the page shows "—"
+        return math.nan
     for ln in (p.stdout + p.stderr).splitlines():
         if "steady count by flux balance" in ln:
             return float(ln.split("balance")[1].split()[0])
@@ -1036,21 +1116,9 @@ class Ensemble:
 
 
 def seed_ref(d, stem, t_fill):
-    """Per seed of a reference: (steady mean over t_2D ≥ t_fill, relative drift over that window
-    from a straight-line fit: slope × window / mean)."""
+    """Per seed of a reference: steady_count over t_2D ≥ t_fill."""
     e = Ensemble(d, stem)
-    out = []
-    for r in e.runs:
-        t, n = r.ntot()
-        td = r.t_dimless(t)
-        m = td >= t_fill
-        if m.sum() < 4:
-            out.append((math.nan, math.nan))
-            continue
-        mean = float(n[m].mean())
-        slope = np.polyfit(td[m], n[m], 1)[0]
-        out.append((mean, float(slope * (td[m][-1] - td[m][0]) / mean)))
-    return e, out
+    return e, [steady_count(r, t_fill) for r in e.runs]
 
 
 def sealed_time(r):
@@ -1162,7 +1230,7 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
     refs, fill, flux = {}, {}, {}
     for fam in sorted({family(s) for s in cases}):
         deck = ROOT / "inputs/paper" / f"{fam}1.toml"
-        fill[fam] = reference_fill_t2d(deck)
+        fill[fam] = reference_fill(deck)
         flux[fam] = flux_balance_count(lbdem, deck, NO_ADHESION_NO_FREEZE)
         e, per = seed_ref(arch / "ref" / fam, fam + "1", fill[fam])
         if e.runs:
@@ -1578,6 +1646,13 @@ def main(argv=None):
                                       if fam.endswith(("D1", "D2")) else [])
             run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, ref_sets,
                      a.threads, a.reuse)
+        # The steady references (issue 18 item 2): the one-way families' φ = 15 deck without
+        # adhesion and without the freeze wall, past the flux balance's filling time (the
+        # quick references above end while the channel still fills). The two-way references
+        # would take hours of live fluid each; they stay the quick ones, and the page says so.
+        for fam in [f for f in fams if not f.endswith(("D1", "D2"))]:
+            run_case(a.lbdem, quick_dir / f"{fam}1.toml", OUT / "steady_ref" / fam,
+                     steady_ref_sets(fam), a.threads, a.reuse)
         # finding 5 like for like: each side of the pair with the other's wall model too
         for stem, sets_ in WALL_SWAPS.items():
             if stem.split("_", 1)[0] in names:
@@ -1608,10 +1683,7 @@ def main(argv=None):
             # (quick_walls/<stem>_<wall model>: the run is its deck's case)
             sets[sname] = {p.name: Run(p, "_".join(p.name.split("_")[:2]))
                            for p in sorted(d.iterdir()) if p.is_dir()}
-    refs = {}
-    for d in (OUT / "quick_ref").glob("*") if (OUT / "quick_ref").exists() else []:
-        r = Run(d, d.name + ("1" if not d.name.endswith(("D1", "D2")) else ""))
-        refs[d.name] = r.mean_ntot(REF_START[r.dim])
+    refs, ref_rows = quick_references(OUT, a.lbdem)
     q = sets.get("quick", {})
     base = OUT / "quick"
     figs = []
@@ -1673,7 +1745,7 @@ def main(argv=None):
             ax.set_ylabel("N̄_tot over the window")
             ax.legend(fontsize=7)
             savefig(fig, "stiffness.png", OUT / "stiffness", ["2d_A4"])
-    write_report(sets, refs, stiff, figs, argv)
+    write_report(sets, refs, stiff, figs, argv, ref_rows)
     return 0
 
 

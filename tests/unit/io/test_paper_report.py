@@ -118,6 +118,10 @@ for stem in stems:
 for fam in sorted({pr.family(s) for s in stems}):
     stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
     synthetic_run(out / "quick_ref" / fam, stem, 15.0 if fam.startswith("2d") else 4.0, k=0.5)
+# the steady references of the one-way families (2D A to t_2D = 90, 3D A to t_3D = 70): they
+# are the normalisers where they exist; the others stay the quick ones, marked as filling
+synthetic_run(out / "steady_ref" / "2d_A", "2d_A1", 90.0, k=0.5)
+synthetic_run(out / "steady_ref" / "3d_A", "3d_A1", 70.0, k=0.5)
 # finding 5 like for like: with the other deck's wall model, two-way has more wall-attached
 # particles (D.1 with the freeze wall, k = 6; A.4 with the adhesive one, k = 3), although the
 # decks' own pair (A.4 k = 5 freezing, D.1 k = 4 adhesive) has fewer
@@ -143,6 +147,16 @@ for name in expected:
 page = (docs / "paper-comparison.md").read_text() if (docs / "paper-comparison.md").exists() else ""
 for name in expected:
     check(f"paper/{name}" in page, f"the page shows {name}")
+ref_rows = {ln.split("|")[1].strip(): ln for ln in page.splitlines() if ln.startswith("| 2d_")
+            or ln.startswith("| 3d_")}
+for fam, stem, fill in (("2d_A", "2d_A1", 68.03), ("3d_A", "3d_A1", 51.02)):
+    want, _ = pr.steady_count(pr.Run(out / "steady_ref" / fam, stem), fill)
+    ln = ref_rows.get(fam, "")
+    check(f"| {fam} | {want:.1f} | steady_ref: no freeze wall" in ln and f"| {fill:.1f} |" in ln,
+          f"{fam}'s normaliser is its steady reference after the filling ({want:.1f}): {ln}")
+for fam in ("2d_B", "2d_C", "3d_D1"):
+    check("still filling (not steady)" in ref_rows.get(fam, ""),
+          f"{fam} without a steady reference says its normaliser is not steady")
 f5 = page[page.index("### 5. Two-way"):page.index("### 6.")] if "### 5. Two-way" in page else ""
 rows5 = {ln.split("|")[1].strip(): ln.split("|")[-2].strip() for ln in f5.splitlines()
          if ln.startswith("| ") and not ln.startswith("| walls")}
