@@ -169,6 +169,28 @@ check("| quick_walls | 3d_D1_freeze | completed |" in page, "the like-for-like r
 check("**not measured**" not in page,
       "every verdict of the page measured (a column lookup that finds nothing says 'not measured')")
 
+# The comparison page's archive: every completed run under docs/paper/runs/, and the page made
+# again from the archive alone (out/ gone but for the interrupted run) is the same page.
+qa = docs / "paper" / "runs"
+check((qa / "quick" / "3d_D1" / "pressure.csv.gz").is_file()
+      and (qa / "quick" / "2d_A1" / "profiles.csv.gz").is_file()
+      and (qa / "steady_ref" / "3d_A" / "run.json").is_file()
+      and (qa / "quick_walls" / "3d_D1_freeze" / "run.json").is_file(),
+      "the comparison page's runs are archived with the tables its figures read")
+check(not (qa / "full_quick" / "2d_A4").exists(), "an interrupted run is not archived")
+shutil.move(str(out), str(work / "out_gone"))
+(out / "full_quick").mkdir(parents=True)
+shutil.copytree(work / "out_gone" / "full_quick" / "2d_A4", out / "full_quick" / "2d_A4")
+pr.SAVED.clear()
+rc = pr.main(["--report-only", "--stiffness", "--out-dir", str(out), "--docs-dir", str(docs)])
+again = (docs / "paper-comparison.md").read_text()
+check(rc == 0 and again == page, "the comparison page from the archive alone is the same page")
+shutil.rmtree(out)
+shutil.move(str(work / "out_gone"), str(out))
+pr.SAVED.clear()
+pr.main(["--report-only", "--stiffness", "--out-dir", str(out), "--docs-dir", str(docs)])
+saved = {s["name"]: s for s in pr.SAVED}
+
 
 def legend_of(name, axes=0):
     return " | ".join(saved.get(name, {}).get("axes", [{}] * (axes + 1))[axes].get("legend", []))
