@@ -61,6 +61,7 @@ struct Config {
   std::vector<double> planes_w;  ///< in units of W
   int classes = 20, bins = 40;
   bool radial = false;
+  bool events = false;  ///< crossing_events.csv
   double fluid_at_w = 6;
   double reference = 0;   ///< deck reference_count; 0: none
   double ideal = 0;       ///< φV/V_p of [particles.inject]; 0: no injection
@@ -112,7 +113,8 @@ class AnalysisModule final : public scene::Module {
   void results(scene::NamedValues& out) const override;
   double memory_bytes() const override {
     const double per_row = 120;
-    return per_row * double(agg_rows_.size() + dp_rows_.size() + fp_rows_.size()) +
+    return per_row *
+               double(agg_rows_.size() + dp_rows_.size() + fp_rows_.size() + ev_rows_.size()) +
            64.0 * double(id_.size());
   }
   std::string progress_note() const override {
@@ -134,6 +136,8 @@ class AnalysisModule final : public scene::Module {
   }
   std::string crossings_text() const;
   std::string profiles_text() const;
+  /// crossing_events.csv rows of the crossings the last update counted at time t.
+  void event_rows(double t);
   void write_tables(const std::filesystem::path& dir) const;
 
   // ---- setup
@@ -160,6 +164,7 @@ class AnalysisModule final : public scene::Module {
   std::int64_t step_ = 0;  ///< loop steps done
   double next_ = 0;        ///< s, next analysis time (every > 0)
   std::vector<std::string> agg_rows_, dp_rows_, fp_rows_;
+  std::vector<std::string> ev_rows_;  ///< crossing_events.csv (analysis.crossing_events)
   /// fp_rows_ written by scheduled frames (a checkpoint keeps these: the rows of a forced frame
   /// at a stop are not the uninterrupted run's)
   std::size_t fp_scheduled_ = 0;
@@ -175,7 +180,7 @@ class AnalysisModule final : public scene::Module {
   std::vector<std::int64_t> slot_ids_, id_;
   std::vector<std::int32_t> order_, rank_of_, bucket_;
   std::vector<std::pair<std::int64_t, std::int32_t>> keys_;
-  std::vector<double> x_, m_;
+  std::vector<double> x_, y_, z_, m_;
   std::vector<std::uint8_t> wall_;
   std::vector<std::array<std::int32_t, 2>> pairs_, edges_;
   UnionFind uf_;
@@ -200,6 +205,7 @@ void AnalysisModule::read(const scene::Deck& d) {
   c_.classes = static_cast<int>(d.integer("analysis.size_classes"));
   c_.bins = static_cast<int>(d.integer("analysis.profile_bins"));
   c_.radial = d.string("analysis.profile_mode") == "radial";
+  c_.events = d.boolean("analysis.crossing_events");
   c_.fluid_at_w = d.real("analysis.fluid_profile_at");
   c_.t0 = c_.start;
   if (d.has_value("analysis.profile_window")) {
@@ -285,7 +291,7 @@ void AnalysisModule::initialize() {
   if (!std::isnan(c_.inlet_u)) U_ = c_.inlet_u;
   step_ = 0;
   next_ = 0;
-  agg_rows_.clear(), dp_rows_.clear(), fp_rows_.clear();
+  agg_rows_.clear(), dp_rows_.clear(), fp_rows_.clear(), ev_rows_.clear();
   fp_scheduled_ = 0;
   sample(0.0);
   if (c_.every > 0)
@@ -326,12 +332,14 @@ void AnalysisModule::gather() {
       rank_of_[static_cast<std::size_t>(order_[k])] = static_cast<std::int32_t>(k);
   }
   id_.resize(n), x_.resize(n), m_.resize(n), wall_.resize(n);
+  if (c_.events) y_.resize(n), z_.resize(n);
   const int nw = p.n_walls;
   for (std::size_t k = 0; k < n; ++k) {
     const auto i = static_cast<std::size_t>(order_[k]);
     id_[k] = p.id[i];
     x_[k] = p.x[i];
     m_[k] = p.m[i];
+    if (c_.events) y_[k] = p.y[i], z_[k] = p.z[i];
     bool w = (p.flags[i] & dem::kFrozen) != 0;
     for (int q = 0; q < nw && !w; ++q)
       w = p.wall_hist[i * static_cast<std::size_t>(nw) + static_cast<std::size_t>(q)].active;
@@ -351,6 +359,7 @@ void AnalysisModule::sample(double t) {
   find_aggregates(n, edges_, wall_.data(), uf_, agg_);
   last_ = aggregate_stats(agg_);
   counter_.update(n, id_.data(), x_.data(), m_.data(), agg_, t >= c_.start * (1 - 1e-12));
+  if (c_.events) event_rows(t);
 
   // N_tot: particles with lo ≤ x ≤ hi (periodic x: all of them), frozen included.
   const bool periodic = geom_.periodic[0];
@@ -497,6 +506,33 @@ std::string AnalysisModule::crossings_text() const {
   return s;
 }
 
+void AnalysisModule::event_rows(double t) {
+  // The section's centre and half-width: 2D and ducts the mid-height (and mid-depth), the pipe
+  // its axis. ξ is the distance from the centre over the half-width: |2(y − y_c)/H| (a duct:
+  // the larger of its two axes' ratios), r/R in a pipe.
+  const bool pipe = geom_.shape == scene::Shape::kPipe, three = geom_.dimension == 3;
+  const double yc = pipe ? geom_.axis_yz[0] : 0.5 * (geom_.lo[1] + geom_.hi[1]);
+  const double zc = pipe ? geom_.axis_yz[1] : 0.5 * (geom_.lo[2] + geom_.hi[2]);
+  const double hy = pipe ? geom_.radius : 0.5 * geom_.extent(1);
+  const double hz = pipe ? geom_.radius : 0.5 * geom_.extent(2);
+  for (const CrossingEvent& e : counter_.events()) {
+    const auto c = static_cast<std::size_t>(e.comp);
+    const std::int32_t* mem = agg_.member.data() + agg_.first[c];
+    double M = 0, sy = 0, sz = 0;
+    for (std::int32_t q = 0; q < e.size; ++q) {
+      const auto v = static_cast<std::size_t>(mem[q]);
+      M += m_[v], sy += m_[v] * y_[v], sz += m_[v] * z_[v];
+    }
+    const double dy = sy / M - yc, dz = sz / M - zc;
+    const double xi = pipe    ? std::sqrt(dy * dy + dz * dz) / hy
+                      : three ? std::max(std::fabs(dy) / hy, std::fabs(dz) / hz)
+                              : std::fabs(dy) / hy;
+    ev_rows_.push_back(row(t, double(e.plane), c_.planes_w[static_cast<std::size_t>(e.plane)],
+                           double(e.size), double(e.dir), (sy / M - geom_.lo[1]) / W_,
+                           three ? (sz / M - geom_.lo[2]) / W_ : 0.0, xi));
+  }
+}
+
 std::string AnalysisModule::profiles_text() const {
   std::string s = c_.radial ? "bin,r_over_R" : "bin,y_over_W";
   s += ",particle_vx,particle_vx_over_U,particle_samples";
@@ -541,6 +577,10 @@ void AnalysisModule::write_tables(const std::filesystem::path& dir) const {
                             "wall_particles,largest_free,mean_free_size,singlets\n",
                             agg_rows_));
   io::write_atomically(dir / "crossings.csv", crossings_text());
+  if (c_.events)
+    io::write_atomically(
+        dir / "crossing_events.csv",
+        join("time,plane,x_over_W,size,direction,y_over_W,z_over_W,xi\n", ev_rows_));
   io::write_atomically(dir / "profiles.csv", profiles_text());
   if (fluid_present()) {
     io::write_atomically(
@@ -628,6 +668,7 @@ void AnalysisModule::save(io::State& s) const {
                                   last_.free_aggregates, last_.wall_aggregates,
                                   last_.wall_particles, last_.largest_free, last_.singlets});
   s.put(p + "aggregates_rows", agg_rows_);
+  if (c_.events) s.put(p + "crossing_events_rows", ev_rows_);
   s.put(p + "pressure_rows", dp_rows_);
   s.put(p + "fluid_profile_rows",
         std::vector<std::string>(fp_rows_.begin(),
@@ -662,6 +703,10 @@ void AnalysisModule::load(const io::State& s) {
   last_.free_aggregates = n[4], last_.wall_aggregates = n[5], last_.wall_particles = n[6];
   last_.largest_free = n[7], last_.singlets = n[8];
   s.get_into(p + "aggregates_rows", agg_rows_);
+  // (a checkpoint of a run without crossing events: they are recorded from the restart on)
+  ev_rows_.clear();
+  if (c_.events && s.has(p + "crossing_events_rows"))
+    s.get_into(p + "crossing_events_rows", ev_rows_);
   s.get_into(p + "pressure_rows", dp_rows_);
   s.get_into(p + "fluid_profile_rows", fp_rows_);
   fp_scheduled_ = fp_rows_.size();

@@ -31,6 +31,12 @@ void declare_keys(scene::Schema& s) {
       .fallback(std::vector<double>{2, 4, 6})
       .at_least(0)
       .length(1, 64);
+  s.boolean("analysis.crossing_events",
+            "also write crossing_events.csv: one row per counted crossing (time, plane, size, "
+            "direction, the aggregate's centre across the section), so that crossings can be "
+            "counted over any time window and any part of the section (e.g. 2D against 3D over "
+            "the same flow-through times and the same core of the section)")
+      .fallback(false);
   s.integer("analysis.size_classes", "-",
             "aggregate size classes of crossings.csv: sizes 1 to size_classes-1, and a last "
             "class for all sizes from size_classes up")

@@ -1,7 +1,8 @@
 // The analysis module in the production loop on a small adhesive 2D channel (one-way, the LBM
 // field stepped): a checkpoint round trip (save → load into a fresh module → continue) writes
-// every CSV bit for bit as the uninterrupted module does; bad [analysis] input is refused naming
-// the key (thread independence: tests/validation/analysis).
+// every CSV bit for bit as the uninterrupted module does (crossing_events.csv included, whose
+// events add up to crossings.csv's net counts plane by plane); bad [analysis] input is refused
+// naming the key (thread independence: tests/validation/analysis).
 #include <gtest/gtest.h>
 #include <omp.h>
 #include <unistd.h>
@@ -76,8 +77,24 @@ fs::path fresh_dir(const std::string& name) {
   return d;
 }
 
-const char* kTables[] = {"aggregates.csv", "crossings.csv", "profiles.csv", "pressure.csv",
-                         "fluid_profile.csv"};
+const char* kTables[] = {"aggregates.csv", "crossings.csv",     "profiles.csv",
+                         "pressure.csv",   "fluid_profile.csv", "crossing_events.csv"};
+
+/// The rows of a CSV table below its header, split at commas.
+std::vector<std::vector<double>> rows_of(const std::string& text) {
+  std::vector<std::vector<double>> out;
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::istringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) r.push_back(std::strtod(cell.c_str(), nullptr));
+    out.push_back(r);
+  }
+  return out;
+}
 
 struct Case {
   scene::Deck deck;
@@ -102,7 +119,8 @@ TEST(AnalysisModule, CheckpointRoundTripWritesIdenticalTables) {
   // needs the previous centres of mass from the checkpoint: the module's state is saved before
   // every loop step, and when a step adds a crossing a fresh module loads the state of the
   // step before and takes that step itself. Then both go on for 300 steps, with frames.
-  Case r("start = 0.5e-3\nprofile_window = [0.5e-3, 1.5e-3]\nevery = 5e-6\n");
+  Case r(
+      "start = 0.5e-3\nprofile_window = [0.5e-3, 1.5e-3]\nevery = 5e-6\ncrossing_events = true\n");
   const fs::path da = fresh_dir("a"), db = fresh_dir("b");
   r.s.analysis->set_output_dir(da);
   r.s.initialize();
@@ -145,6 +163,24 @@ TEST(AnalysisModule, CheckpointRoundTripWritesIdenticalTables) {
   EXPECT_EQ(result(a, "analysis_crossings_last_plane"),
             result(*b, "analysis_crossings_last_plane"));
   EXPECT_EQ(result(a, "analysis_n_tot"), 40.0);
+  // The events add up to the net counts: per plane Σ direction = Σ_s count and Σ size·direction
+  // = Σ_s particles; every centre inside the section (ξ ≤ 1, y/W in [0, 1]).
+  std::map<int, double> net, carried, want_net, want_carried;
+  long events = 0;
+  for (const auto& e : rows_of(read(da / "crossing_events.csv"))) {
+    ASSERT_EQ(e.size(), 8u);
+    net[int(e[1])] += e[4], carried[int(e[1])] += e[3] * e[4], ++events;
+    EXPECT_GE(e[0], 0.5e-3 * (1 - 1e-12)) << "an event before analysis.start";
+    EXPECT_TRUE(e[7] >= 0 && e[7] <= 1 && e[5] >= 0 && e[5] <= 1)
+        << "xi " << e[7] << " y/W " << e[5];
+  }
+  for (const auto& c : rows_of(read(da / "crossings.csv")))
+    want_net[int(c[0])] += c[4], want_carried[int(c[0])] += c[6];
+  EXPECT_GT(events, 0);
+  for (const auto& [k, v] : want_net) {
+    EXPECT_EQ(net[k], v) << "plane " << k;
+    EXPECT_EQ(carried[k], want_carried[k]) << "plane " << k;
+  }
   const std::string agg = read(da / "aggregates.csv");
   EXPECT_EQ(std::count(agg.begin(), agg.end(), '\n'), 1 + 1 + (k - 1) / 2);
   scene::NamedValues ser;

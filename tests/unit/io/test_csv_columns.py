@@ -42,7 +42,8 @@ ANALYSIS = ["aggregates.csv", "crossings.csv", "pressure.csv", "fluid_profile.cs
 CASES = [
     ("fluid_only", "inputs/poiseuille_2d.toml", ["simulation.steps=20"], ["fluid"], None),
     ("dem_only", "inputs/dem_box_agglomeration.toml", ["simulation.steps=20"], ["particles"], None),
-    ("one_way_analysis_2d", "inputs/paper/quick/2d_A1.toml", ["simulation.steps=40"],
+    ("one_way_analysis_2d", "inputs/paper/quick/2d_A1.toml",
+     ["simulation.steps=40", "analysis.crossing_events=true"],
      ["particles", "particles_injection", "fluid", "analysis"], "slab_one_way"),
     ("two_way_3d", "inputs/pipe_twoway_3d.toml", ["simulation.steps=3"],
      ["particles", "coupling_two_way", "fluid"], None),
@@ -65,7 +66,7 @@ check(documented == defined,
 
 # docs/analysis.md: each analysis table's section lists every column of the definition
 adoc = (root / "docs/analysis.md").read_text()
-for t in ANALYSIS + ["profiles.csv"]:
+for t in ANALYSIS + ["profiles.csv", "crossing_events.csv"]:
     m = re.search(rf"^## {re.escape(t)}(.*?)(?=^## |\Z)", adoc, re.M | re.S)
     check(m, f"docs/analysis.md has a section '## {t}'")
     if not m:
@@ -102,6 +103,10 @@ for name, deck, sets, groups, profiles in CASES:
         if (out / t).exists():
             check(header(out / t) == cc.columns(t),
                   f"{name}: {t} header {header(out / t)} != csv_columns.json {cc.columns(t)}")
+    if (out / "crossing_events.csv").exists():  # (analysis.crossing_events = true)
+        check(header(out / "crossing_events.csv") == cc.columns("crossing_events.csv"),
+              f"{name}: crossing_events.csv header {header(out / 'crossing_events.csv')} != "
+              f"csv_columns.json {cc.columns('crossing_events.csv')}")
     check(header(out / "profiles.csv") == cc.columns("profiles.csv", profiles),
           f"{name}: profiles.csv header {header(out / 'profiles.csv')} != csv_columns.json "
           f"{profiles} {cc.columns('profiles.csv', profiles)}")

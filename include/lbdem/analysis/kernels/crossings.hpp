@@ -36,6 +36,15 @@ struct CrossingCounts {
   std::int64_t skipped_new = 0;         ///< aggregate-steps skipped: a member was new
 };
 
+/// One counted crossing of the last update (forward or backward), for a reader that counts
+/// over its own window of time or of the section (crossing_events.csv).
+struct CrossingEvent {
+  std::int32_t comp;   ///< the component (index into the update's aggregates)
+  std::int32_t plane;  ///< plane index k
+  std::int32_t size;   ///< members
+  std::int32_t dir;    ///< +1 forward (X_prev < x_k ≤ X_now), −1 backward
+};
+
 /// What the counter keeps of the previous analysis step (everything it needs to continue).
 struct CrossingPrevious {
   bool valid = false;
@@ -67,6 +76,7 @@ class CrossingCounter {
   void update(std::size_t n, const std::int64_t* id, const double* x, const double* m,
               const Aggregates& agg, bool count) {
     const std::size_t nc = agg.count();
+    events_.clear();
     // previous vertex of every current one (merge join of two ascending id lists)
     prev_of_.assign(n, -1);
     if (prev_.valid) {
@@ -119,10 +129,12 @@ class CrossingCounter {
         if (X_prev < P && P <= X_now) {
           ++counts_.count[at];
           counts_.particles[at] += sz;
+          events_.push_back({static_cast<std::int32_t>(c), static_cast<std::int32_t>(k), sz, 1});
         } else if (X_now < P && P <= X_prev) {
           --counts_.count[at];
           counts_.particles[at] -= sz;
           ++counts_.backward[at];
+          events_.push_back({static_cast<std::int32_t>(c), static_cast<std::int32_t>(k), sz, -1});
         }
       }
     }
@@ -142,6 +154,8 @@ class CrossingCounter {
   CrossingPrevious& previous() { return prev_; }
   /// Centres of mass of the last update's components (periodic: wrapped), m.
   const std::vector<double>& com() const { return com_; }
+  /// The crossings the last update counted (in the order of its components, then planes).
+  const std::vector<CrossingEvent>& events() const { return events_; }
 
  private:
   /// Minimum image of a displacement along a periodic x (|dx| < 3L/2: positions are wrapped
@@ -197,6 +211,7 @@ class CrossingCounter {
   CrossingPrevious prev_;
   std::vector<std::int32_t> prev_of_, stamp_;
   std::vector<double> com_;
+  std::vector<CrossingEvent> events_;
 };
 
 }  // namespace lbdem::analysis
