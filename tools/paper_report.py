@@ -11,9 +11,10 @@ the paper's findings, one by one, and the stiffness-against-cost table.
 - the quick matrix: every deck of inputs/paper/quick/ (or --only), plus one non-adhesive
   reference run per scene family (same deck, surface energy 0) for N̄_tot = N_tot/N_tot,ref,
   the steady references of the one-way families (steady_ref/: γ = 0, no freeze wall, to
-  t_2D = 90 or t_3D = 70, past the flux balance's filling time), and (finding 5 like for
-  like) 3D A.4 with the two-way deck's adhesive wall and D.1 with the one-way deck's freeze
-  wall (quick_walls/);
+  t_2D = 90 or t_3D = 70, past the flux balance's filling time), (finding 4 like for like)
+  the 2D A decks over the 3D quick window with crossing events (quick_f4/; the 3D A runs
+  record theirs), and (finding 5 like for like) 3D A.4 with the two-way deck's adhesive wall
+  and D.1 with the one-way deck's freeze wall (quick_walls/);
 - --full NAMES: the full decks of inputs/paper/ (paper stiffness, full length);
 - --full-quick NAMES: the quick decks run for the paper's full physical time (what the issue
   asks for where a full case does not fit in a session);
@@ -96,6 +97,11 @@ P_VP = cc.name("profiles.csv", "particle_vx_over_U")
 P_UF = cc.name("profiles.csv", "fluid_ux_over_U")
 DP_TIME = cc.name("pressure.csv", "time")
 DP_RATIO = cc.name("pressure.csv", "dp_over_dp0")
+E_TIME = cc.name("crossing_events.csv", "time")
+E_PLANE = cc.name("crossing_events.csv", "x_over_W")
+E_SIZE = cc.name("crossing_events.csv", "size")
+E_DIR = cc.name("crossing_events.csv", "direction")
+E_XI = cc.name("crossing_events.csv", "xi")
 F_TIME = cc.name("fluid_profile.csv", "time")
 F_Y = cc.name("fluid_profile.csv", "y_over_W")
 F_U = cc.name("fluid_profile.csv", "ux_over_U")
@@ -223,6 +229,7 @@ class Run:
         self.prof = read_csv(out / "profiles.csv")
         self.pres = read_csv(out / "pressure.csv")
         self.fprof = read_csv(out / "fluid_profile.csv")
+        self.events = read_csv(out / "crossing_events.csv")
         res = self.json.get("results", {})
         self.results = res
         self.dim = 3 if stem.startswith("3d") else 2
@@ -588,7 +595,7 @@ def write_report(sets, refs, stiff, figs, args, ref_rows=()):
     add("")
     add("## Findings, one by one\n")
     add(READING)
-    for text in findings(q, refs, sets.get("quick_walls", {})):
+    for text in findings(q, refs, sets.get("quick_walls", {}), sets.get("quick_f4", {})):
         add(text)
     fq = sets.get("full_quick", {})
     if fq:
@@ -724,7 +731,67 @@ def finding5(q, qw):
     return "\n".join(t)
 
 
-def findings(q, refs, qw=None):
+# Finding 4 like for like (issue 18 item 4): 2D against 3D over the same flow-through times and
+# the same core of the section. The 3D quick runs end at t_3D = 4 with statistics from 2; by then
+# x/2R = 6 is reached only from r < R/2, and 2D x/H = 6 by no particle at all (its fastest move
+# at 1.5 U). So both are read at x/W = 4 over t·U/W in [2, 4] and the core ξ ≤ 0.5 (2D
+# |2(y − y_c)/H| ≤ 0.5, 3D r/R ≤ 0.5), which particles injected early enough reach in both.
+F4 = {"start": 2.0, "end": 4.0, "plane": 4.0, "core": 0.5}
+EVENTS = ["analysis.crossing_events=true"]
+
+
+def f4_sets():
+    """The 2D quick A decks over the 3D quick window, with crossing events."""
+    return EVENTS + [f"simulation.end_time={F4['end'] * H / U['A']:.6g}",
+                     f"analysis.start={F4['start'] * H / U['A']:.6g}"]
+
+
+def core_crossing_sizes(r, window=F4):
+    """The sizes of the forward crossings of plane x/W = window['plane'] in the core ξ ≤
+    window['core'] between t·U/W = start and end (crossing_events.csv); [] without events.
+    (Backward crossings, rare in these flows, are left out of the sample.)"""
+    ev = r.events
+    t, pl, sz, dr, xi = (col(ev, c) for c in (E_TIME, E_PLANE, E_SIZE, E_DIR, E_XI))
+    if t is None or pl is None or sz is None or dr is None or xi is None or not len(t):
+        return []
+    td = r.t_dimless(t)
+    m = ((np.abs(pl - window["plane"]) < 1e-9) & (xi <= window["core"]) & (dr > 0)
+         & (td >= window["start"] - 1e-9) & (td <= window["end"] + 1e-9))
+    return [float(v) for v in sz[m]]
+
+
+def finding4_like(q, q4):
+    """Finding 4's size part like for like: 2D (quick_f4) against 3D (quick) A.1–A.4 at x/W = 4,
+    core ξ ≤ 0.5, t·U/W in [2, 4]; each mean with the 95 % interval of its crossings' sampling
+    (one seed: the crossings of one run, not the seed-to-seed scatter)."""
+    t = ["Like for like (x/W = 4, the core ξ ≤ 0.5 of the section, t·U/W from 2 to 4 in both: "
+         "2D the quick A decks rerun over the 3D quick window, `quick_f4/`; the mean size of the "
+         "crossings, number-weighted, with the 95 % interval of the crossings' sampling in each "
+         "run, one seed):\n",
+         "| case | 2D mean size | crossings | 3D mean size | crossings | 3D − 2D [95 %] | reading |",
+         "|---|---|---|---|---|---|---|"]
+    reads = []
+    for k in "1234":
+        a, b = q4.get(f"2d_A{k}"), q.get(f"3d_A{k}")
+        if not (a and b):
+            continue
+        sa, sb = core_crossing_sizes(a), core_crossing_sizes(b)
+        if len(sa) < 2 or len(sb) < 2:
+            continue
+        d, lo, hi = ss.diff_ci(sa, sb)
+        v = ss.increase_verdict(lo, hi, MARGIN * abs(ss.mean_sd(sa)[0]))
+        reads.append(v)
+        t.append(f"| A.{k} | {ss.pm(*ss.mean_ci(sa)[:2])} | {len(sa)} | "
+                 f"{ss.pm(*ss.mean_ci(sb)[:2])} | {len(sb)} | {fmtv(d, '+.3g')} "
+                 f"[{fmtv(lo, '+.3g')}, {fmtv(hi, '+.3g')}] | {v} |")
+    if not reads:
+        return [], None
+    ok = (True if all(v == ss.HOLDS for v in reads) else
+          False if any(v == ss.FAILS for v in reads) else None)
+    return t, ok
+
+
+def findings(q, refs, qw=None, q4=None):
     out = []
 
     def nbar(stem):
@@ -818,7 +885,17 @@ def findings(q, refs, qw=None):
         if not (math.isnan(da) or math.isnan(db)):
             early.append(db < da)
     ok = None if not big else bool(sum(big) >= len(big) / 2 and (not early or sum(early) >= len(early) / 2))
-    t.append(f"\nVerdict: {verdict(ok)}.\n")
+    t.append(f"\nVerdict on the decks' own windows (2D x/H = 6 from t_2D = 6 to 15 over the whole "
+             f"section, 3D x/2R = 6 from t_3D = 2 to 4, which only r < R/2 reaches: unlike "
+             f"windows): {verdict(ok)}.\n")
+    like, ok4 = finding4_like(q, q4 or {})
+    if like:
+        t += like
+        v4 = ("**holds**" if ok4 is True else "**does not hold**" if ok4 is False
+              else "**cannot tell**")
+        t.append(f"\nVerdict like for like, \"3D aggregates are larger\" (holds when every case's "
+                 f"interval lies above 0, does not hold when one excludes an increase of "
+                 f"{100 * MARGIN:g} %): {v4}.\n")
     out.append("\n".join(t))
 
     # 5. two-way coupling delays deposition
@@ -1056,10 +1133,11 @@ ARCHIVE_TABLES = {
     "profiles.csv": None,
     "pressure.csv": None,
     "fluid_profile.csv": None,
+    "crossing_events.csv": None,
 }
 # The comparison page's run sets, archived the same way under docs/paper/runs/<set>/<case>.
-QUICK_SETS = ("quick", "quick_ref", "steady_ref", "quick_walls", "full", "full_quick",
-              "stiffness")
+QUICK_SETS = ("quick", "quick_ref", "steady_ref", "quick_walls", "quick_f4", "full",
+              "full_quick", "stiffness")
 
 
 def archive_dir():
@@ -1661,8 +1739,11 @@ def main(argv=None):
     if not a.report_only:
         fams = sorted({family(s) for s in names})
         for stem in names:
-            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick" / stem, [], a.threads,
-                     a.reuse)
+            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick" / stem,
+                     EVENTS if stem.startswith("3d_A") else [], a.threads, a.reuse)
+            if stem.startswith("2d_A"):  # finding 4's 2D side over the 3D window
+                run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_f4" / stem,
+                         f4_sets(), a.threads, a.reuse)
         for fam in fams:  # non-adhesive references: the family's φ = 15 deck with γ = 0
             stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
             # γ = 0 leaves no rolling resistance (Dominik–Tielens k_R ∝ F_c), and the deck
@@ -1707,7 +1788,7 @@ def main(argv=None):
     n_new = sum(archive_runs(OUT / sname, qarch / sname) for sname in QUICK_SETS)
     print(f"archived {n_new} run(s) in {qarch}")
     sets = {}
-    for sname in ("quick", "full", "full_quick", "quick_walls"):
+    for sname in ("quick", "full", "full_quick", "quick_walls", "quick_f4"):
         names = sorted({p.name for root in (qarch, OUT) if (root / sname).exists()
                         for p in (root / sname).iterdir() if p.is_dir()})
         if names:

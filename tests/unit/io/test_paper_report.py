@@ -122,6 +122,33 @@ for fam in sorted({pr.family(s) for s in stems}):
 # are the normalisers where they exist; the others stay the quick ones, marked as filling
 synthetic_run(out / "steady_ref" / "2d_A", "2d_A1", 90.0, k=0.5)
 synthetic_run(out / "steady_ref" / "3d_A", "3d_A1", 70.0, k=0.5)
+# finding 4 like for like: crossing events of the 3D quick A runs and of the 2D A decks over the
+# 3D window (quick_f4/); inside the core, at x/W = 4 and t in [2, 4], 3D crossings are larger
+# (sizes 1 + a draw with mean 1.2 against 0.4), and outside it the 2D ones are much larger
+# (size 30), which a reading that ignored the region or the window would take in.
+
+
+def write_events(d, stem, extra_mean, seed):
+    rng = np.random.default_rng(seed)
+    W, Uc = (pr.H if stem.startswith("2d") else pr.TWO_R), pr.U[pr.letter(stem)]
+    n = 3000
+    td = rng.uniform(0.0, 6.0, n)
+    xi = rng.uniform(0.0, 1.0, n)
+    plane = rng.choice([2.0, 4.0, 6.0], n)
+    inside = (xi <= 0.5) & (td >= 2) & (td <= 4)
+    size = np.where(inside, 1 + rng.poisson(extra_mean, n), 1 + rng.poisson(0.4, n))
+    if stem.startswith("2d"):
+        size = np.where(inside, size, 30)
+    h = cc.columns("crossing_events.csv")
+    write_csv(d / "crossing_events.csv", h,
+              table(h, time=td * W / Uc, plane=plane / 2 - 1, x_over_W=plane, size=size,
+                    direction=np.ones(n), y_over_W=np.full(n, 0.5), xi=xi))
+
+
+for k in "1234":
+    write_events(out / "quick" / f"3d_A{k}", f"3d_A{k}", 1.2, int(k))
+    synthetic_run(out / "quick_f4" / f"2d_A{k}", f"2d_A{k}", 4.0, k=1.0 + int(k))
+    write_events(out / "quick_f4" / f"2d_A{k}", f"2d_A{k}", 0.4, 10 + int(k))
 # finding 5 like for like: with the other deck's wall model, two-way has more wall-attached
 # particles (D.1 with the freeze wall, k = 6; A.4 with the adhesive one, k = 3), although the
 # decks' own pair (A.4 k = 5 freezing, D.1 k = 4 adhesive) has fewer
@@ -157,6 +184,13 @@ for fam, stem, fill in (("2d_A", "2d_A1", 68.03), ("3d_A", "3d_A1", 51.02)):
 for fam in ("2d_B", "2d_C", "3d_D1"):
     check("still filling (not steady)" in ref_rows.get(fam, ""),
           f"{fam} without a steady reference says its normaliser is not steady")
+f4 = page[page.index("### 4. 3D"):page.index("### 5.")] if "### 4. 3D" in page else ""
+rows4 = [ln for ln in f4.splitlines() if ln.startswith("| A.") and "[" in ln]
+check(len(rows4) == 4 and all(ln.rstrip().endswith("| holds |") for ln in rows4),
+      f"finding 4 like for like: four cases, 3D larger in each (the core, x/W = 4, t in [2, 4] "
+      f"only):\n{f4}")
+check('"3D aggregates are larger" (holds when' in f4 and "): **holds**." in f4,
+      f"finding 4's like-for-like verdict holds:\n{f4}")
 f5 = page[page.index("### 5. Two-way"):page.index("### 6.")] if "### 5. Two-way" in page else ""
 rows5 = {ln.split("|")[1].strip(): ln.split("|")[-2].strip() for ln in f5.splitlines()
          if ln.startswith("| ") and not ln.startswith("| walls")}
