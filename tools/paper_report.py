@@ -1695,6 +1695,60 @@ def sensitivity_section(out):
     return t
 
 
+def quick_runs(names, full, full_quick, stiffness):
+    """(deck, out, sets) of every run of the comparison page, longest first (3D, two-way first:
+    with --jobs the short ones fill in beside them): the quick decks `names`, their finding-4
+    and finding-5 companions, the quick and steady references, the --full and --full-quick
+    runs and (stiffness = (t_2D, moduli)) the stiffness series."""
+    quick_dir = ROOT / "inputs/paper/quick"
+    runs = []  # (order, run)
+    fams = sorted({family(s) for s in names})
+
+    def add(order, deck, out, sets):
+        runs.append((order, (deck, out, sets)))
+
+    def weight(stem):  # order only: 3D two-way, 3D, then 2D
+        return 0 if stem.startswith("3d_D") else 1 if stem.startswith("3d") else 2
+    for stem in names:
+        add(weight(stem), quick_dir / f"{stem}.toml", OUT / "quick" / stem,
+            EVENTS if stem.startswith("3d_A") else [])
+        if stem.startswith("2d_A"):  # finding 4's 2D side over the 3D window
+            add(3, quick_dir / f"{stem}.toml", OUT / "quick_f4" / stem, f4_sets())
+    for fam in fams:  # non-adhesive references: the family's φ = 15 deck with γ = 0
+        stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
+        # γ = 0 leaves no rolling resistance (Dominik–Tielens k_R ∝ F_c), and the deck
+        # check refuses that model without JKR: switch it off in the two-way references
+        ref_sets = NO_ADHESION + (["particles.contact.rolling=none"]
+                                  if fam.endswith(("D1", "D2")) else [])
+        add(weight(stem), quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, ref_sets)
+    # The steady references (issue 18 item 2): the one-way families' φ = 15 deck without
+    # adhesion and without the freeze wall, past the flux balance's filling time (the quick
+    # references above end while the channel still fills). The two-way references would take
+    # hours of live fluid each; they stay the quick ones, and the page says so.
+    for fam in [f for f in fams if not f.endswith(("D1", "D2"))]:
+        add(weight(fam) - 1, quick_dir / f"{fam}1.toml", OUT / "steady_ref" / fam,
+            steady_ref_sets(fam))
+    # finding 5 like for like: each side of the pair with the other's wall model too
+    for stem, sets_ in WALL_SWAPS.items():
+        base = "_".join(stem.split("_")[:2])  # 3d_A4_adhesive: the 3d_A4 deck
+        if base in names:
+            add(weight(stem), quick_dir / f"{base}.toml", OUT / "quick_walls" / stem, sets_)
+    for stem in [s for s in full.split(",") if s]:
+        add(-1, ROOT / "inputs/paper" / f"{stem}.toml", OUT / "full" / stem, [])
+    for stem in [s for s in full_quick.split(",") if s]:
+        full_end = repr(read_deck(ROOT / "inputs/paper" / f"{stem}.toml")["simulation"]["end_time"])
+        # N̄_tot is normalised by the quick reference's steady count
+        add(-1, quick_dir / f"{stem}.toml", OUT / "full_quick" / stem,
+            [f"simulation.end_time={full_end}"])
+    if stiffness:
+        t2d, moduli = stiffness
+        for E in [m for m in moduli.split(",") if m]:
+            add(3, quick_dir / "2d_A4.toml", OUT / "stiffness" / f"E{E}",
+                [f"particles.effective_modulus={E}", f"simulation.end_time={t2d * H / U['A']:.6g}",
+                 f"analysis.start={t2d / 3 * H / U['A']:.6g}"])
+    return [r for _, r in sorted(runs, key=lambda x: x[0])]
+
+
 def main(argv=None):
     global OUT, DOCS, FIG
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -1735,53 +1789,10 @@ def main(argv=None):
                      + sensitivity_runs(a.sensitivity, OUT / "seeds"))
         return seeds_report(cases, a.seeds, a.seeds_t2d, OUT / "seeds", argv, a.lbdem)
     names = [s for s in a.only.split(",") if s] or stems()
-    quick_dir = ROOT / "inputs/paper/quick"
     if not a.report_only:
-        fams = sorted({family(s) for s in names})
-        for stem in names:
-            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick" / stem,
-                     EVENTS if stem.startswith("3d_A") else [], a.threads, a.reuse)
-            if stem.startswith("2d_A"):  # finding 4's 2D side over the 3D window
-                run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_f4" / stem,
-                         f4_sets(), a.threads, a.reuse)
-        for fam in fams:  # non-adhesive references: the family's φ = 15 deck with γ = 0
-            stem = fam + ("1" if not fam.endswith(("D1", "D2")) else "")
-            # γ = 0 leaves no rolling resistance (Dominik–Tielens k_R ∝ F_c), and the deck
-            # check refuses that model without JKR: switch it off in the two-way references
-            ref_sets = NO_ADHESION + (["particles.contact.rolling=none"]
-                                      if fam.endswith(("D1", "D2")) else [])
-            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "quick_ref" / fam, ref_sets,
-                     a.threads, a.reuse)
-        # The steady references (issue 18 item 2): the one-way families' φ = 15 deck without
-        # adhesion and without the freeze wall, past the flux balance's filling time (the
-        # quick references above end while the channel still fills). The two-way references
-        # would take hours of live fluid each; they stay the quick ones, and the page says so.
-        for fam in [f for f in fams if not f.endswith(("D1", "D2"))]:
-            run_case(a.lbdem, quick_dir / f"{fam}1.toml", OUT / "steady_ref" / fam,
-                     steady_ref_sets(fam), a.threads, a.reuse)
-        # finding 5 like for like: each side of the pair with the other's wall model too
-        for stem, sets_ in WALL_SWAPS.items():
-            if stem.split("_", 1)[0] in names:
-                run_case(a.lbdem, quick_dir / f"{stem.split('_', 1)[0]}.toml",
-                         OUT / "quick_walls" / stem, sets_, a.threads, a.reuse)
-        for stem in [s for s in a.full.split(",") if s]:
-            run_case(a.lbdem, ROOT / "inputs/paper" / f"{stem}.toml", OUT / "full" / stem, [],
-                     a.threads, a.reuse)
-        for stem in [s for s in a.full_quick.split(",") if s]:
-            full_end = repr(read_deck(ROOT / "inputs/paper" / f"{stem}.toml")
-                            ["simulation"]["end_time"])
-            run_case(a.lbdem, quick_dir / f"{stem}.toml", OUT / "full_quick" / stem,
-                     [f"simulation.end_time={full_end}"], a.threads, a.reuse)
-            # N̄_tot is normalised by the quick reference's steady count (same deck without
-            # adhesion: steady from t_2D ≈ 10, so a full-length reference adds nothing)
-        if a.stiffness:
-            t_end = a.stiffness_t2d * H / U["A"]
-            moduli = [m for m in a.stiffness_moduli.split(",") if m]
-            for E in moduli:
-                run_case(a.lbdem, quick_dir / "2d_A4.toml", OUT / "stiffness" / f"E{E}",
-                         [f"particles.effective_modulus={E}", f"simulation.end_time={t_end:.6g}",
-                          f"analysis.start={a.stiffness_t2d / 3 * H / U['A']:.6g}"],
-                         a.threads, a.reuse)
+        run_many(a.lbdem, a.jobs, a.threads, a.reuse,
+                 quick_runs(names, a.full, a.full_quick,
+                            a.stiffness and (a.stiffness_t2d, a.stiffness_moduli)))
     # Every completed run is archived (docs/paper/runs/), and the page is made from the archive,
     # with the unfinished runs of out/ beside it: a matrix can span sessions and machines.
     qarch = quick_archive_dir()

@@ -225,6 +225,18 @@ pr.SAVED.clear()
 pr.main(["--report-only", "--stiffness", "--out-dir", str(out), "--docs-dir", str(docs)])
 saved = {s["name"]: s for s in pr.SAVED}
 
+# the comparison page's run list (what --jobs runs): every quick deck, its companions and
+# references once, each in its own folder, the two-way 3D ones first
+runs = pr.quick_runs(stems, "", "", (15.0, "6.5e6,1e9"))
+outs = [str(r[1].relative_to(pr.OUT)) for r in runs]
+check(len(outs) == len(set(outs)) == 18 + 4 + 6 + 4 + 2 + 2,
+      f"the quick runs: 18 decks, 4 finding-4 companions, 6 quick and 4 steady references, 2 "
+      f"wall swaps and 2 stiffness runs, each once: {len(outs)}")
+check(outs[0].startswith("quick/3d_D") or outs[0].startswith("quick_ref/3d_D"),
+      f"the two-way 3D runs first: {outs[:3]}")
+check("steady_ref/3d_A" in outs and "quick_f4/2d_A3" in outs and "quick_walls/3d_D1_freeze" in outs,
+      "the companions are in the list")
+
 
 def legend_of(name, axes=0):
     return " | ".join(saved.get(name, {}).get("axes", [{}] * (axes + 1))[axes].get("legend", []))
