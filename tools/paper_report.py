@@ -1547,8 +1547,8 @@ SEEDS_INTRO = """Each case is the paper deck of `inputs/paper/` as it is (the pa
 and γ, today's contact integration: located JKR events, implicit aggregates, the automatic
 coupling interval), run to {length} for seeds 1–{seeds} (`simulation.seed`: the injection's
 positions and order; the Runs table says how many seeds each case has), one thread per run,
-two runs side by side (up to six for part of the first campaign: each run's wall time is its
-run.json's, as measured). Statistics start at t_2D =
+two runs side by side (each run's wall time is its run.json's, as measured, beside the other
+run and the session's other work). Statistics start at t_2D =
 {start:g} (one flow-through). Every number is a mean over the seeds with its two-sided 95 %
 Student-t interval (`tools/seed_stats.py`); a contrast between two cases is Welch's interval of
 the difference of their means. A contrast reads **does not hold** when its interval lies
