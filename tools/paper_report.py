@@ -1322,6 +1322,18 @@ def seeds_figures(ens, refs, fill, flux, label, base):
     return figs
 
 
+BUILDS_NOTE = """(builds: run.json's `versions.build`, the source revision each run's binary was
+built from; "before build ids" for runs made before run.json recorded it, 2026-12-25.)
+"""
+
+
+def run_builds(runs):
+    """The distinct source revisions of `runs` (run.json versions.build), with their counts."""
+    from collections import Counter
+    c = Counter(r.json.get("versions", {}).get("build", "before build ids") for r in runs)
+    return ", ".join(f"{b} ×{n}" if n > 1 else b for b, n in sorted(c.items())) or "—"
+
+
 def seeds_report(cases, seeds, t2d, out, argv, lbdem):
     """docs/paper-seeds.md from out/seeds/: the 2D findings 1–3 from N seeds per case."""
     label = seed_label(t2d)
@@ -1352,8 +1364,8 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
                            margin=100 * MARGIN))
     add("## Runs\n")
     add("| case | seeds completed | t_2D reached | wall s per run (median) | crossings at x/H = 6 "
-        "per run |")
-    add("|---|---|---|---|---|")
+        "per run | builds |")
+    add("|---|---|---|---|---|---|")
     missing = [case_label(s_) for s_, e in ens.items() if not e.runs and not e.unfinished]
     for stem, e in ens.items():
         if not e.runs and not e.unfinished:
@@ -1363,8 +1375,10 @@ def seeds_report(cases, seeds, t2d, out, argv, lbdem):
         add(f"| {case_label(stem)} | {done} of {done + len(e.unfinished)} | "
             f"{fmtv(min((r.t_end_dimless() for r in e.runs), default=math.nan), '.1f')} | "
             f"{fmtv(walls[len(walls) // 2] if walls else math.nan, '.0f')} | "
-            f"{ss.pm(*e.ci(lambda r: (crossing_classes(r) or {'n': math.nan})['n'])[:2], '.0f')} |")
+            f"{ss.pm(*e.ci(lambda r: (crossing_classes(r) or {'n': math.nan})['n'])[:2], '.0f')} | "
+            f"{run_builds(e.runs)} |")
     add("")
+    add(BUILDS_NOTE)
     if missing:
         add(f"Not run yet: {', '.join(missing)} (its contrasts are left out).\n")
     add("## The steady reference\n")

@@ -335,8 +335,10 @@ def synthetic_seed_run(d, stem, seed, q, frozen, clog_t2d=None, ref=False):
             rows += table(h, plane=[p] * 20, x_over_W=[x] * 20, size=sz,
                           size_open=(sz == 20).astype(float), count=c, particles=c * sz)
         write_csv(d / "crossings.csv", h, rows)
-    (d / "run.json").write_text(json.dumps({"status": "completed", "timings": {"wall_s": 60.0},
-                                            "results": {}}))
+    rj = {"status": "completed", "timings": {"wall_s": 60.0}, "results": {}}
+    if seed == 2:  # a run that names its build (the others predate versions.build)
+        rj["versions"] = {"build": "abc123def456"}
+    (d / "run.json").write_text(json.dumps(rj))
 
 
 def seed_tree(root, flat):
@@ -376,6 +378,8 @@ for flat in (False, True):
         check(name in saved and (root / "docs" / "paper" / name).is_file(),
               f"seeds ({'flat' if flat else 'trend'}): {name} checked and written")
         check(f"paper/{name}" in page, f"the seeds page shows {name}")
+    check("| abc123def456, before build ids ×2 |" in page,
+          "the Runs table names the builds of each case's runs")
     want = "does not hold" if flat else "holds"
     check(f"number-weighted **{want}**" in page, f"seeds finding 1 reads {want}")
     check(f"frozen **{want}**" in page, f"seeds finding 2 reads {want}")
