@@ -424,6 +424,20 @@ int run(const Deck& deck, const RunOptions& opt) {
       write_run_json(dir, deck, report, scene, st);
     } catch (const std::exception& e) {
       fmt::print(stderr, "lbdem: could not write {}: {}\n", (dir / "run.json").string(), e.what());
+      // The run.json of the run's start still says "running": replace it with the status
+      // alone, which is small enough to fit where the full record did not (a file-size limit,
+      // a nearly full disk), so that run.json never contradicts the exit.
+      try {
+        io::write_atomically(
+            dir / "run.json",
+            fmt::format("{{\n  \"lbdem_version\": {},\n  \"status\": {},\n  \"message\": {}\n}}\n",
+                        json_quote(LBDEM_VERSION), json_quote(st.status),
+                        json_quote(st.message + (st.message.empty() ? "" : "; ") +
+                                   "the full run.json could not be written: " + e.what())));
+        fmt::print(stderr, "lbdem: wrote its status alone to {}\n", (dir / "run.json").string());
+      } catch (const std::exception& e2) {
+        fmt::print(stderr, "lbdem: could not write its status either: {}\n", e2.what());
+      }
     }
   };
   Progress progress(opt.progress, scene.steps);

@@ -386,4 +386,22 @@ def second_run_into_a_live_runs_folder_is_refused(out):
     lbdem("run", A1, "--out", out / "r", "--quiet", *SHORT, expect=0)  # the lock went with it
 
 
+
+# run.json said "running" after a failed run (found by tools/fuzz_decks.py, seed 122502, mutant
+# 1916): under a 4 kB file-size limit the run.json of the start fits and the final one (with
+# its results, 10 kB) does not. The status alone is written then, and it matches the exit.
+@case
+def run_json_too_large_for_the_disk_keeps_its_status(out):
+    def tiny_files():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    p = lbdem("run", ROOT / "inputs/dem_sliding.toml", "--out", out / "r", "--quiet",
+              "--set", "simulation.steps=3", preexec=tiny_files)
+    check(p.returncode == 1, f"exit {p.returncode}, expected 1\n{p.stderr[-1500:]}")
+    st = status(out / "r")
+    check(st.startswith("failed: "), f"run.json status {st!r} after exit 1")
+    check("could not write" in p.stderr and "status alone" in p.stderr, p.stderr[-1500:])
+
+
 finish()
