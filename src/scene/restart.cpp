@@ -23,9 +23,11 @@ namespace {
 /// Keys a restart may change: the run's length, what is written, and the multi-rate switches
 /// (how the particle sub-steps are integrated, not the model: docs/dem.md).
 bool restart_may_change(const std::string& key) {
+  // (analysis.crossing_events only adds a table: a restart that switches it on records the
+  // crossings from there, one that switches it off drops the rows)
   return key == "simulation.end_time" || key == "simulation.steps" ||
          key.rfind("output.", 0) == 0 || key == "particles.time_step.multirate" ||
-         key == "particles.time_step.implicit_aggregates";
+         key == "particles.time_step.implicit_aggregates" || key == "analysis.crossing_events";
 }
 
 /// Keys added after checkpoints were first written, with the value that reproduces what the
@@ -187,13 +189,12 @@ void check_meta(const io::State& s, const Deck& deck, const std::filesystem::pat
   std::string list;
   for (std::size_t i = 0; i < diff.size() && i < 12; ++i) list += "\n" + diff[i];
   if (diff.size() > 12) list += fmt::format("\n  ... and {} more", diff.size() - 12);
-  throw io::StateError(
-      where + " was written by another deck (" +
-      (s.has("meta/deck_source") ? s.string("meta/deck_source") : "?") +
-      "): a restart may change only simulation.end_time, simulation.steps, "
-      "particles.time_step.multirate, particles.time_step.implicit_aggregates and the [output] "
-      "table; these differ:" +
-      list);
+  throw io::StateError(where + " was written by another deck (" +
+                       (s.has("meta/deck_source") ? s.string("meta/deck_source") : "?") +
+                       "): a restart may change only simulation.end_time, simulation.steps, "
+                       "particles.time_step.multirate, particles.time_step.implicit_aggregates, "
+                       "analysis.crossing_events and the [output] table; these differ:" +
+                       list);
 }
 
 long checkpoint_step(const io::State& s) {

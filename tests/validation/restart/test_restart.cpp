@@ -270,6 +270,17 @@ TEST(Restart, UnusableCheckpointsAreRefused) {
   EXPECT_NE(err.find(ck.string()), std::string::npos) << err;
   // [output] and the length may change
   EXPECT_EQ(run(kDemBox, 80, 1, dir / "c", ck, -1, {"output.series_every=2e-6"}).rc, kExitOk);
+  // and analysis.crossing_events (an added table: a checkpoint of a binary before the key, or
+  // of a run without the events, continues with them)
+  {
+    ASSERT_EQ(run(kPaper2d, 4, 1, dir / "p").rc, kExitOk);
+    std::vector<std::string> ev = kPaper2d.sets;
+    ev.insert(ev.end(), {"simulation.steps=8", "analysis.crossing_events=true"});
+    EXPECT_EQ(scene::restart_mismatch(
+                  scene::Deck::from_file(input(kPaper2d.deck), scene::full_schema(), ev),
+                  dir / "p/checkpoint.h5"),
+              "");
+  }
   // beyond the end: refused; at the end: nothing to do
   EXPECT_EQ(run(kDemBox, 20, 1, dir / "d", ck).rc, kExitDeck);
   EXPECT_EQ(run(kDemBox, 40, 1, dir / "e", ck).rc, kExitOk);
