@@ -25,6 +25,8 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   full length or to t_2D = T, with one non-adhesive reference per family and seed (γ = 0, no
   freeze wall, to t_2D = 90: past the filling time of the flux balance), J runs at a time; the
   2D findings 1–3 are judged from 95 % intervals over the seeds (tools/seed_stats.py) and
+  (--full CASE:K,... and ref:<family>:K: K seeds for that case or reference instead of N, e.g.
+  --seeds 5 --full 2d_A1:3,2d_A4,2d_C1:1,2d_C4,ref:2d_A:2,ref:2d_C:1)
   written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/; each
   completed run is archived first in docs/paper/seed_runs/, and the page is made from that
   archive: commit it, and a later session on another machine adds its seeds to the same page);
@@ -1018,25 +1020,42 @@ def seed_label(t2d):
     return "full" if not t2d else f"t2d_{t2d:g}"
 
 
+def seed_counts(spec, seeds):
+    """{case: seeds} from --full's 'CASE[:N],...' (N: that case's seed count, default --seeds;
+    a family's reference as 'ref:2d_A:N')."""
+    out = {}
+    for item in [x for x in spec.split(",") if x]:
+        parts = item.split(":")
+        ref = parts[0] == "ref"
+        name = ":".join(parts[:2]) if ref else parts[0]
+        n = parts[2 if ref else 1] if len(parts) > (2 if ref else 1) else ""
+        out[name] = int(n) if n else seeds
+    return out
+
+
 def seed_runs(cases, seeds, t2d, out):
     """(deck, out, sets) of every run of the seed ensembles, longest first: each case of
-    `cases` (the full decks of inputs/paper/: the paper's stiffness) for seeds 1..N, ended at
-    t_2D = t2d if given, and one non-adhesive reference per family and seed (the family's φ = 15
-    deck, γ = 0, no freeze wall) to t_2D = REF_T2D, past the filling time the flux balance
-    gives (reference_fill: 68 for the paper's channel)."""
+    `cases` (the full decks of inputs/paper/: the paper's stiffness; a list, or {case: seeds})
+    for seeds 1..N, ended at t_2D = t2d if given, and one non-adhesive reference per family and
+    seed (the family's φ = 15 deck, γ = 0, no freeze wall; {'ref:<family>': N} sets their count)
+    to t_2D = REF_T2D, past the filling time the flux balance gives (reference_fill: 68 for the
+    paper's channel)."""
+    counts = cases if isinstance(cases, dict) else {c: seeds for c in cases}
     runs, refs = [], []
-    for stem in cases:
+    for stem in [c for c in counts if not c.startswith("ref:")]:
         deck = ROOT / "inputs/paper" / f"{stem}.toml"
         W = H if stem.startswith("2d") else TWO_R
         end = [f"simulation.end_time={t2d * W / U[letter(stem)]:.6g}"] if t2d else []
-        cost = phi(stem) ** 0.25 / U[letter(stem)]  # order only: A.4 is the longest run
-        for k in range(1, seeds + 1):
+        # order only: the φ = 15 cases are the longest with the implicit aggregates (C.1 2 257 s,
+        # A.1 ≈ 1 600 s, A.4 500–1 150 s, C.4 ≈ 260 s at one thread, 2026-12-25)
+        cost = U[letter(stem)] / phi(stem) ** 0.25
+        for k in range(1, counts[stem] + 1):
             runs.append((cost, (deck, out / seed_label(t2d) / stem / f"s{k}",
                                 end + [f"simulation.seed={k}", "output.vtk=false"])))
-    for fam in sorted({family(s) for s in cases}):
+    for fam in sorted({family(s) for s in counts if not s.startswith("ref:")}):
         deck = ROOT / "inputs/paper" / f"{fam}1.toml"
         end = REF_T2D * (H if fam.startswith("2d") else TWO_R) / U[fam.split("_")[1][0]]
-        for k in range(1, seeds + 1):
+        for k in range(1, counts.get(f"ref:{fam}", seeds) + 1):
             refs.append((0, (deck, out / "ref" / fam / f"s{k}",
                              NO_ADHESION_NO_FREEZE + [f"simulation.seed={k}", "output.vtk=false",
                                                       f"simulation.end_time={end:.6g}"])))
@@ -1796,10 +1815,11 @@ def main(argv=None):
     OUT, DOCS = Path(a.out_dir).resolve(), Path(a.docs_dir).resolve()
     FIG = DOCS / "paper"
     if a.seeds:
-        cases = [s for s in (a.full or SEED_CASES).split(",") if s]
+        counts = seed_counts(a.full or SEED_CASES, a.seeds)
+        cases = [c for c in counts if not c.startswith("ref:")]
         if not a.report_only:
             run_many(a.lbdem, a.jobs, a.threads, a.reuse,
-                     seed_runs(cases, a.seeds, a.seeds_t2d, OUT / "seeds")
+                     seed_runs(counts, a.seeds, a.seeds_t2d, OUT / "seeds")
                      + sensitivity_runs(a.sensitivity, OUT / "seeds"))
         return seeds_report(cases, a.seeds, a.seeds_t2d, OUT / "seeds", argv, a.lbdem)
     names = [s for s in a.only.split(",") if s] or stems()

@@ -455,6 +455,19 @@ for flat in (False, True):
         check(again.replace("| 2D A.1 | 3 of 4 | ", "| 2D A.1 | 3 of 3 | ") == page,
               "the page from the archive alone is the page from the runs")
 
+# --seeds with a count per case (--full CASE:N,...; ref:<family>:N for the references): the run
+# list has each case's seeds and references once, the φ = 15 cases first
+counts = pr.seed_counts("2d_A1:3,2d_A4,2d_C4:2,ref:2d_A:2", 5)
+check(counts == {"2d_A1": 3, "2d_A4": 5, "2d_C4": 2, "ref:2d_A": 2}, f"seed counts {counts}")
+sr = [str(r[1].relative_to(work)) for r in pr.seed_runs(counts, 5, 0, work)]
+check(sorted(sr) == sorted([f"full/2d_A1/s{k}" for k in (1, 2, 3)]
+                           + [f"full/2d_A4/s{k}" for k in range(1, 6)]
+                           + [f"full/2d_C4/s{k}" for k in (1, 2)]
+                           + ["ref/2d_A/s1", "ref/2d_A/s2", "ref/2d_C/s1", "ref/2d_C/s2",
+                              "ref/2d_C/s3", "ref/2d_C/s4", "ref/2d_C/s5"]),
+      f"the seed runs of the counts: {sr}")
+check(sr[0].startswith("full/2d_A1"), f"the longest (φ = 15) first: {sr[:2]}")
+
 # --reuse across sessions: a completed run is kept, an interrupted one with its checkpoint goes
 # on from it in its own folder, anything else starts again (a stand-in binary records its
 # command line).
