@@ -25,11 +25,11 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   full length or to t_2D = T, with one non-adhesive reference per family and seed (γ = 0, no
   freeze wall, to t_2D = 90: past the filling time of the flux balance), J runs at a time; the
   2D findings 1–3 are judged from 95 % intervals over the seeds (tools/seed_stats.py) and
-  (--full CASE:K,... and ref:<family>:K: K seeds for that case or reference instead of N, e.g.
-  --seeds 5 --full 2d_A1:3,2d_A4,2d_C1:1,2d_C4,ref:2d_A:2,ref:2d_C:1)
   written to docs/paper-seeds.md with their figures (runs under out/paper/seeds/; each
   completed run is archived first in docs/paper/seed_runs/, and the page is made from that
   archive: commit it, and a later session on another machine adds its seeds to the same page);
+  --full CASE:K,... and ref:<family>:K give that case or reference K seeds instead of N (e.g.
+  --seeds 5 --full 2d_A1:3,2d_A4,2d_C1:1,2d_C4,ref:2d_A:2,ref:2d_C:1);
 - --reuse: keep runs whose run.json says "completed" and continue interrupted ones from their
   checkpoints (in their own folders);  --report-only: run nothing;
 - --out-dir, --docs-dir: where the runs are and where the page and its figures go (the unit
