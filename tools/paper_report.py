@@ -1675,7 +1675,10 @@ def sensitivity_section(out):
     """The sensitivity tables, from <archive>/sens/<variant>/<case>/s<k> and, for the full-length
     readings' default, the seed ensembles <archive>/full/<case> (empty if none was run)."""
     if not (out / "sens").exists():
-        return []
+        return ["## The model's sensitivities (2D, Re = 0.75)\n",
+                "Not run with the archive's build yet: `tools/paper_report.py --seeds N "
+                "--sensitivity K` runs them (the cohesion law, the injection's sampling, E*/100), "
+                "and the table appears once their runs are archived.\n"]
     t = ["## The model's sensitivities (2D, Re = 0.75)\n", SENS_INTRO,
          "| reading | deck | case | seeds | mean size (aggr.) | mean size (part.) | "
          "% aggregates ≥ 2 | frozen (end) | wall-attached (end) | wall s per run (median) |",

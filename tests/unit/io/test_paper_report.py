@@ -388,6 +388,9 @@ for flat in (False, True):
         check('still rises at the end" (the slope' in page and "): **does not hold**." in page,
               "C.4's falling N̄_tot after the seal is not 'still rising'")
         check("| 2D C.4 | " in page and "3 of 3 | " in page, "C.4's clogged and sealed seeds counted")
+    if flat:  # no sensitivity runs in this tree: the section says so
+        check("## The model's sensitivities (2D, Re = 0.75)\n\nNot run with the archive's build "
+              "yet" in page, "the page says the sensitivities are not run yet")
     if not flat:
         sens = page[page.index("## The model's sensitivities"):page.index("## Figures")]
         for want in ("| full JKR (the default) | quick | 2D A.1 (φ = 15) | 3 |",
