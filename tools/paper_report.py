@@ -30,7 +30,8 @@ the paper's findings, one by one, and the stiffness-against-cost table.
   archive: commit it, and a later session on another machine adds its seeds to the same page);
   --full CASE:K,... and ref:<family>:K give that case or reference K seeds instead of N (e.g.
   --seeds 5 --full 2d_A1:3,2d_A4,2d_C1:1,2d_C4,ref:2d_A:2,ref:2d_C:1);
-- --reuse: keep runs whose run.json says "completed" and continue interrupted ones from their
+- --reuse: keep runs whose run.json says "completed" (in out/, or archived: a machine without
+  out/ runs only what the archive lacks) and continue interrupted ones from their
   checkpoints (in their own folders);  --report-only: run nothing;
 - --out-dir, --docs-dir: where the runs are and where the page and its figures go (the unit
   test tests/unit/io/test_paper_report.py points them at a synthetic run tree).
@@ -174,6 +175,18 @@ NO_ADHESION = ["particles.surface_energy=0", "particles.walls.surface_energy=0"]
 # can reach the steady state the flux balance predicts (with the freeze wall the reference
 # keeps collecting frozen particles and has none).
 NO_ADHESION_NO_FREEZE = NO_ADHESION + ["particles.walls.freeze=false"]
+
+
+def not_archived(runs, src_root, arch_root):
+    """The runs of `runs` (deck, out, sets) whose folder under `src_root` has no completed copy
+    in the archive `arch_root`: on a machine without out/, the archive is what was run."""
+    def done(out):
+        rj = arch_root / out.relative_to(src_root) / "run.json"
+        try:
+            return json.loads(rj.read_text()).get("status") == "completed"
+        except (OSError, json.JSONDecodeError):
+            return False
+    return [r for r in runs if not done(r[1])]
 
 
 def run_many(lbdem, jobs, threads, reuse, runs):
@@ -1821,15 +1834,17 @@ def main(argv=None):
         counts = seed_counts(a.full or SEED_CASES, a.seeds)
         cases = [c for c in counts if not c.startswith("ref:")]
         if not a.report_only:
+            runs = (seed_runs(counts, a.seeds, a.seeds_t2d, OUT / "seeds")
+                    + sensitivity_runs(a.sensitivity, OUT / "seeds"))
             run_many(a.lbdem, a.jobs, a.threads, a.reuse,
-                     seed_runs(counts, a.seeds, a.seeds_t2d, OUT / "seeds")
-                     + sensitivity_runs(a.sensitivity, OUT / "seeds"))
+                     not_archived(runs, OUT / "seeds", archive_dir()) if a.reuse else runs)
         return seeds_report(cases, a.seeds, a.seeds_t2d, OUT / "seeds", argv, a.lbdem)
     names = [s for s in a.only.split(",") if s] or stems()
     if not a.report_only:
+        runs = quick_runs(names, a.full, a.full_quick,
+                          a.stiffness and (a.stiffness_t2d, a.stiffness_moduli))
         run_many(a.lbdem, a.jobs, a.threads, a.reuse,
-                 quick_runs(names, a.full, a.full_quick,
-                            a.stiffness and (a.stiffness_t2d, a.stiffness_moduli)))
+                 not_archived(runs, OUT, quick_archive_dir()) if a.reuse else runs)
     # Every completed run is archived (docs/paper/runs/), and the page is made from the archive,
     # with the unfinished runs of out/ beside it: a matrix can span sessions and machines.
     qarch = quick_archive_dir()

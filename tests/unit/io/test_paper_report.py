@@ -471,6 +471,16 @@ check(sorted(sr) == sorted([f"full/2d_A1/s{k}" for k in (1, 2, 3)]
       f"the seed runs of the counts: {sr}")
 check(sr[0].startswith("full/2d_A1"), f"the longest (φ = 15) first: {sr[:2]}")
 
+# --reuse on a machine without out/: the archive is what was run
+arch_t = work / "arch_reuse"
+(arch_t / "full" / "2d_A1" / "s1").mkdir(parents=True)
+(arch_t / "full" / "2d_A1" / "s1" / "run.json").write_text(json.dumps({"status": "completed"}))
+(arch_t / "full" / "2d_A1" / "s2").mkdir(parents=True)
+(arch_t / "full" / "2d_A1" / "s2" / "run.json").write_text(json.dumps({"status": "interrupted"}))
+todo = pr.not_archived(pr.seed_runs({"2d_A1": 3}, 3, 0, work / "o"), work / "o", arch_t)
+check([str(r[1].relative_to(work / "o")) for r in todo if "/full/" in str(r[1])]
+      == ["full/2d_A1/s2", "full/2d_A1/s3"], f"only the runs the archive lacks: {todo}")
+
 # --reuse across sessions: a completed run is kept, an interrupted one with its checkpoint goes
 # on from it in its own folder, anything else starts again (a stand-in binary records its
 # command line).
