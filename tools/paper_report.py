@@ -138,18 +138,23 @@ def letter(stem):
     return case if case.startswith("D") else case[0]
 
 
+def run_status(folder):
+    """The status of the run in `folder` (its run.json's "status"); None without a readable
+    run.json."""
+    try:
+        return json.loads((folder / "run.json").read_text()).get("status")
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
 def run_case(lbdem, deck, out, sets, threads, reuse):
     """Run one case into `out`. With reuse, a completed run is kept and an interrupted one
     (stopped by a signal, a time limit or the end of a session: run.json "interrupted" with its
     checkpoint) goes on from its checkpoint in its own folder, so a long campaign can span
     sessions; anything else runs from the start."""
-    rj = out / "run.json"
     restart = None
-    if reuse and rj.exists():
-        try:
-            status = json.loads(rj.read_text()).get("status")
-        except json.JSONDecodeError:
-            status = None
+    if reuse:
+        status = run_status(out)
         if status == "completed":
             return
         if status == "interrupted" and (out / "checkpoint.h5").exists():
@@ -180,13 +185,8 @@ NO_ADHESION_NO_FREEZE = NO_ADHESION + ["particles.walls.freeze=false"]
 def not_archived(runs, src_root, arch_root):
     """The runs of `runs` (deck, out, sets) whose folder under `src_root` has no completed copy
     in the archive `arch_root`: on a machine without out/, the archive is what was run."""
-    def done(out):
-        rj = arch_root / out.relative_to(src_root) / "run.json"
-        try:
-            return json.loads(rj.read_text()).get("status") == "completed"
-        except (OSError, json.JSONDecodeError):
-            return False
-    return [r for r in runs if not done(r[1])]
+    return [r for r in runs
+            if run_status(arch_root / r[1].relative_to(src_root)) != "completed"]
 
 
 def run_many(lbdem, jobs, threads, reuse, runs):
@@ -1219,11 +1219,7 @@ def archive_runs(src_root, dst_root):
     new or changed."""
     n = 0
     for rj in sorted(src_root.rglob("run.json")) if src_root.exists() else []:
-        try:
-            status = json.loads(rj.read_text()).get("status")
-        except json.JSONDecodeError:
-            continue
-        if status == "completed":
+        if run_status(rj.parent) == "completed":
             n += archive_run(rj.parent, dst_root / rj.parent.relative_to(src_root))
     return n
 
